@@ -16,11 +16,15 @@ def _classes():
 
 def register() -> None:
     import bpy
+    from . import live_modifier
     for cls in _classes():
         bpy.utils.register_class(cls)
+    live_modifier.register()
 
 
 def unregister() -> None:
     import bpy
+    from . import live_modifier
+    live_modifier.unregister()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)
