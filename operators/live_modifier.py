@@ -197,16 +197,32 @@ def _socket_id(group, name):
 
 
 def result_objects(mod):
-    """(viewport result object, render result object) of a carrier (or None)."""
+    """(viewport, render) objects the carrier's sockets show (or None)."""
     group = mod.node_group
-    return (mod.get(_socket_id(group, VIEWPORT_SOCKET)),
-            mod.get(_socket_id(group, RENDER_SOCKET)))
+    return (_socket_value(mod, _socket_id(group, VIEWPORT_SOCKET)),
+            _socket_value(mod, _socket_id(group, RENDER_SOCKET)))
+
+
+def _socket_value(mod, key):
+    inputs = _modifier_inputs(mod)
+    return getattr(inputs, key).value if inputs is not None else mod.get(key)
 
 
 def _set_socket(mod, name, obj):
     key = _socket_id(mod.node_group, name)
-    if mod.get(key) != obj:
-        mod[key] = obj
+    if _socket_value(mod, key) != obj:
+        inputs = _modifier_inputs(mod)
+        if inputs is not None:
+            getattr(inputs, key).value = obj
+        else:
+            mod[key] = obj
+
+
+def _modifier_inputs(mod):
+    """Blender 5.1+: ``mod.properties.inputs.<identifier>.value``; older
+    versions keep the values as ID properties, ``mod[identifier]``."""
+    properties = getattr(mod, "properties", None)
+    return getattr(properties, "inputs", None)
 
 
 def settings_of(mod):
@@ -279,13 +295,21 @@ def remove_modifier(cage, mod):
 
 
 def _remove_results(results):
-    """Remove result objects (and their meshes) that nothing uses any more."""
-    for name in {obj.name for obj in results}:
+    """Remove result objects (and their meshes) no remaining carrier refers to.
+
+    Checked against the carriers, not ``ID.users``: Blender 5.3 still counts
+    the user of a modifier that was just removed."""
+    referenced = set()
+    for obj in bpy.data.objects:
+        for mod in carriers(obj) if obj.type == 'MESH' else ():
+            referenced.update(o.name for o in (*result_objects(mod), *owned_results(mod))
+                              if o is not None)
+    for name in {obj.name for obj in results} - referenced:
         obj = bpy.data.objects.get(name)
-        if obj is None or obj.users > 0:
+        if obj is None or not obj.subdivision_schemes_result.is_result:
             continue
         mesh = obj.data
-        bpy.data.objects.remove(obj)
+        bpy.data.objects.remove(obj, do_unlink=True)
         if mesh is not None and mesh.users == 0:
             bpy.data.meshes.remove(mesh)
     _state.forget_missing()

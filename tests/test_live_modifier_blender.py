@@ -274,11 +274,11 @@ def test_settings_change_levels_and_render_levels(live, mesh_io):
     settings.render_levels = 3
     viewport, render = live.owned_results(mod)
     key = live._socket_id(mod.node_group, live.RENDER_SOCKET)
-    assert mod[key] == render
+    assert live._socket_value(mod, key) == render
     expected = core_result(mesh_io, obj, "doo_sabin", 3)
     assert len(render.data.polygons) == expected.n_faces
     settings.render_levels = 2
-    assert mod[key] == viewport          # same levels: render shows the viewport result
+    assert live._socket_value(mod, key) == viewport          # same levels: render shows the viewport result
 
 
 def test_render_uses_render_levels(live, mesh_io, tmp_path):
