@@ -12,6 +12,7 @@ from .errors import (BudgetError, GeometryError, OptionError, SubdivisionError,
                      TopologyError)
 from .mesh import PolyMesh
 from .refine import Refiner, get_face_budget, set_face_budget, subdivide
+from .fvar import UV_SMOOTH_MODES
 from .stencil import LevelStencil, Stencil, compose_levels
 from .topology import Topology
 from .curves import subdivide_curve, CURVE_SCHEMES
@@ -24,4 +25,4 @@ SCHEMES = _scheme_names()
 __all__ = ["PolyMesh", "subdivide", "Refiner", "SCHEMES", "Stencil", "LevelStencil",
            "compose_levels", "Topology", "get_face_budget", "set_face_budget",
            "SubdivisionError", "TopologyError", "GeometryError", "BudgetError",
-           "OptionError", "subdivide_curve", "CURVE_SCHEMES", "predict_faces"]
+           "OptionError", "subdivide_curve", "CURVE_SCHEMES", "UV_SMOOTH_MODES", "predict_faces"]

@@ -114,10 +114,14 @@ class KobbeltScheme(QuadSplitScheme):
             raise TopologyError(f"face {f} has {sizes[f]} corners; {self.name} needs "
                                 f"quads (use quadrangulate=True)")
 
+    def refine_level(self, topology, edge_s, vertex_s, options):
+        """One step on any topology from effective sharpness (also for UVs, fvar.py)."""
+        return refine_level(topology, edge_s, vertex_s, options["tension"])
+
     def refine(self, level, boundary, options):
         """One step; the child sharpness decays as in ``QuadSplitScheme.refine``."""
         edge_s, vertex_s = self.level_sharpness(level, boundary)
-        split, step = refine_level(level.topology, edge_s, vertex_s, options["tension"])
+        split, step = self.refine_level(level.topology, edge_s, vertex_s, options)
         child = level.child(split.topology,
                             split.inherit_edge_values(sh.decrement(level.edge_s)),
                             split.inherit_point_values(sh.decrement(level.vertex_s)),

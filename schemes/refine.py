@@ -14,6 +14,7 @@ import numpy as np
 
 from . import sharpness as sh
 from .errors import BudgetError, OptionError
+from .fvar import DEFAULT_UV_SMOOTH, FVarRefinement, check_uv_smooth, uv_groups
 from .mesh import INDEX, REAL, PolyMesh, _as_positions, take_or_zero
 from .stencil import compose_levels
 from .topology import Topology
@@ -94,11 +95,12 @@ class Refiner:
     """Refined topology and cached stencils for one cage, scheme and level count."""
 
     def __init__(self, mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
-                 use_creases=True, max_faces=None, **options):
+                 use_creases=True, max_faces=None, uv_smooth=DEFAULT_UV_SMOOTH, **options):
         self.scheme = get_scheme(scheme)
         self.levels = _check_levels(levels)
         self.boundary = _check_boundary(boundary)
         self.limit = bool(limit)
+        self.uv_smooth = check_uv_smooth(uv_smooth)
         self.options = self.scheme.check_options(options)
         budget = get_face_budget() if max_faces is None else int(max_faces)
         self.cage, self.base_vertices = mesh, mesh.n_vertices
@@ -112,8 +114,9 @@ class Refiner:
                               f"{predicted:,} faces, over the budget of {budget:,}; "
                               f"lower the levels or raise the budget")
         level = self.scheme.base_level(mesh, topology, use_creases, self.options)
-        self.steps, self.corner_steps = [], []
+        self.steps, self.corner_steps, self.parent_levels = [], [], []
         for _ in range(self.levels):
+            self.parent_levels.append(level)
             level, step, corner_step = self.scheme.refine(level, self.boundary,
                                                           self.options)
             self.steps.append(step)
@@ -122,6 +125,7 @@ class Refiner:
                            if self.limit and self.levels > 0 else None)
         self.level = level
         self._tangents = None
+        self._uv_refinements = []            # FVarRefinement per UV grouping seen
 
     @property
     def topology(self):
@@ -173,6 +177,34 @@ class Refiner:
             values = step.apply(values)
         return values
 
+    @property
+    def uv_smooth_used(self):
+        """The UV smoothing the result gets: the requested mode where the scheme
+        refines face-varying data with its own masks (``face_varying``), else
+        "none" (linear, ``evaluate_corners``)."""
+        if self.levels == 0 or not getattr(self.scheme, "face_varying", False):
+            return "none"
+        return self.uv_smooth
+
+    def evaluate_uv(self, uv):
+        """A UV map (C, 2) of the refined mesh's corners -> the result's corners,
+        with ``uv_smooth`` (schemes/fvar.py).  The FVar stencils are built once
+        per grouping of corners into UV values and cached: re-evaluating with
+        moved UVs that keep their seams only applies them."""
+        if self.uv_smooth_used == "none":
+            return self.evaluate_corners(uv)
+        uv = np.asarray(uv, dtype=REAL)
+        topology = self.parent_levels[0].topology
+        group = uv_groups(topology, uv)
+        for refinement in self._uv_refinements:
+            if np.array_equal(refinement.group, group):
+                return refinement.apply(uv)
+        refinement = FVarRefinement(topology, group, self.parent_levels, self.level,
+                                    self.scheme, self.boundary, self.options,
+                                    self.uv_smooth, limit=self.limit)
+        self._uv_refinements.append(refinement)
+        return refinement.apply(uv)
+
     def stencil(self):
         """The composed child-from-base stencil (one sparse table)."""
         return compose_levels(self.all_steps())
@@ -192,8 +224,9 @@ class Refiner:
                        edges=topology.edges, corner_edges=topology.corner_edges,
                        edge_creases=edge_creases,
                        vertex_creases=sh.sharpness_to_crease(carried),
-                       metadata={**mesh.metadata, **level.metadata}, validate=False)
-        out.uv_maps = {name: self.evaluate_corners(uv) for name, uv in mesh.uv_maps.items()}
+                       metadata={**mesh.metadata, **level.metadata,
+                                 "uv_smooth": self.uv_smooth_used}, validate=False)
+        out.uv_maps = {name: self.evaluate_uv(uv) for name, uv in mesh.uv_maps.items()}
         out.point_attributes = {name: self._carry_points(values, mesh.point_attributes[name])
                                 for name, values in cage.point_attributes.items()}
         out.corner_attributes = {name: self._carry_corners(values)
@@ -205,36 +238,44 @@ class Refiner:
         return out
 
     def _carry_points(self, on_cage, on_mesh):
-        """Float data through the stencils from the cage; other data by origin."""
-        values = np.asarray(on_cage)
-        if np.issubdtype(values.dtype, np.floating):
-            return self.evaluate(values).astype(values.dtype)
-        return np.asarray(on_mesh)[self.level.origin("point")]
+        """Point data as Blender's modifier carries it for Catmull-Clark and Simple
+        (linear inside each face, ints rounded, bools or-ed, NaN = absent);
+        other schemes: floats through the stencils, other data by origin.
+        The rules are in ``carry.py``."""
+        from .carry import carry_points
+        return carry_points(self, on_cage, on_mesh)
 
     def _carry_corners(self, values):
-        values = np.asarray(values)
-        if np.issubdtype(values.dtype, np.floating):
-            return self.evaluate_corners(values).astype(values.dtype)
-        return values[self.level.origin("corner")]
+        """Corner data: floats linearly; for Catmull-Clark and Simple ints rounded
+        and bools or-ed as Blender does, for other schemes by origin (``carry.py``)."""
+        from .carry import carry_corners
+        return carry_corners(self, values)
 
 
 def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
-              use_creases=True, max_faces=None, limit_normals=False, **scheme_options):
+              use_creases=True, max_faces=None, limit_normals=False,
+              uv_smooth=DEFAULT_UV_SMOOTH, **scheme_options):
     """Subdivide ``mesh`` with ``scheme`` and return a new PolyMesh.
 
     The input is never modified.  ``boundary`` is ``"edge_only"`` (Blender's
     "All") or ``"edge_and_corner"`` ("Keep Corners").  ``limit=True`` moves the
     result's vertices to the limit surface; ``limit_normals=True`` adds the limit
     normals as the point attribute ``"limit_normal"`` (schemes with tangent
-    masks).  The result carries its creases, so subdividing it again continues
-    the same surface.
+    masks).  ``uv_smooth`` is Blender's UV Smooth (``UV_SMOOTH_MODES``, default
+    ``"preserve_boundaries"``, "Keep Boundaries"; ``"none"`` is linear); schemes
+    without face-varying rules carry UVs linearly, and ``metadata["uv_smooth"]``
+    says which was used.  The result carries its creases, so subdividing it
+    again continues the same surface.
     """
     if not isinstance(mesh, PolyMesh):
         raise OptionError(f"subdivide() needs a PolyMesh, got {type(mesh).__name__}")
     refiner = Refiner(mesh, scheme, levels, boundary=boundary, limit=limit,
-                      use_creases=use_creases, max_faces=max_faces, **scheme_options)
+                      use_creases=use_creases, max_faces=max_faces, uv_smooth=uv_smooth,
+                      **scheme_options)
     if refiner.levels == 0:
-        return mesh.copy()
+        out = mesh.copy()
+        out.metadata["uv_smooth"] = "none"
+        return out
     result = refiner.result()
     if limit_normals:
         result.point_attributes["limit_normal"] = refiner.limit_normals()

@@ -19,6 +19,10 @@ from .stencil import Stencil
 class Scheme:
     name = ""
     options = {}          # option name -> default
+    # True when ``refine_level(topology, edge_s, vertex_s, options)`` refines any
+    # topology with a split whose child corners follow the parent corners, so
+    # UVs get face-varying refinement with these masks (fvar.py); else linear.
+    face_varying = False
 
     def check_options(self, options):
         unknown = sorted(set(options) - set(self.options))
@@ -47,14 +51,19 @@ class Scheme:
 
 class QuadSplitScheme(Scheme):
     """Schemes on Catmull-Clark's split: m-gons become m quads per level."""
+    face_varying = True
 
     def predict_faces(self, topology, levels, options):
         return topology.n_corners * 4 ** (levels - 1) if levels else topology.n_faces
 
+    def refine_level(self, topology, edge_s, vertex_s, options):
+        """(Split, LevelStencil) of one step on any topology, from effective sharpness."""
+        return catmull_clark.refine_level(topology, edge_s, vertex_s)
+
     def refine(self, level, boundary, options):
         topology = level.topology
         edge_s, vertex_s = self.level_sharpness(level, boundary)
-        split, step = catmull_clark.refine_level(topology, edge_s, vertex_s)
+        split, step = self.refine_level(topology, edge_s, vertex_s, options)
         child = level.child(split.topology,
                             split.inherit_edge_values(sh.decrement(level.edge_s)),
                             split.inherit_point_values(sh.decrement(level.vertex_s)),
@@ -85,8 +94,13 @@ class CatmullClarkScheme(QuadSplitScheme):
 
 
 class SimpleScheme(QuadSplitScheme):
-    """Blender's Simple type: Catmull-Clark's split with every edge infinitely sharp."""
+    """Blender's Simple type: Catmull-Clark's split with every edge infinitely sharp.
+
+    Every edge and vertex is infinitely sharp, so each UV smoothing mode gives
+    the linear UVs (OpenSubdiv tags every value a corner); they are carried
+    linearly and the result says ``uv_smooth="none"``."""
     name = "simple"
+    face_varying = False
 
     def level_sharpness(self, level, boundary):
         topology = level.topology
@@ -123,6 +137,7 @@ class TriangleScheme(Scheme):
 
 class OneToFourScheme(TriangleScheme):
     """Triangle schemes on the 1-to-4 split (Loop, Butterfly)."""
+    face_varying = True
 
     def predict_faces(self, topology, levels, options):
         return topology.n_faces * 4 ** levels

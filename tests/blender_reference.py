@@ -96,3 +96,78 @@ def match_meshes(ours, theirs_positions, theirs_faces, same_point=1e-9):
     same = mine == blender
     return float(distance.max()), same, "" if same else (
         f"{len(set(mine) ^ set(blender))} faces differ of {len(blender)}")
+
+
+UV_SMOOTH = {"none": "NONE", "preserve_corners": "PRESERVE_CORNERS",
+             "preserve_corners_and_junctions": "PRESERVE_CORNERS_AND_JUNCTIONS",
+             "preserve_corners_junctions_and_concave": "PRESERVE_CORNERS_JUNCTIONS_AND_CONCAVE",
+             "preserve_boundaries": "PRESERVE_BOUNDARIES", "smooth_all": "SMOOTH_ALL"}
+
+
+def blender_subsurf_uv(pm, levels, boundary="edge_only", uv_smooth="preserve_boundaries",
+                       limit=False, quality=3, uv_name="UVMap"):
+    """(positions (N, 3), faces list of tuples, uv (C, 2) float64 in face order) of
+    Blender's modifier on ``pm`` with its UV map ``uv_name`` (our mode names)."""
+    me = blender_mesh(pm)
+    me.uv_layers.new(name=uv_name)
+    me.attributes[uv_name].data.foreach_set(
+        "vector", np.asarray(pm.uv_maps[uv_name], np.float32).reshape(-1))
+    ob = bpy.data.objects.new("cage", me)
+    bpy.context.scene.collection.objects.link(ob)
+    mod = ob.modifiers.new("Subdivision", "SUBSURF")
+    mod.levels = mod.render_levels = levels
+    mod.boundary_smooth = BOUNDARY[boundary]
+    mod.use_limit_surface = limit
+    mod.quality = quality
+    mod.use_creases = True
+    mod.uv_smooth = UV_SMOOTH[uv_smooth]
+    try:
+        evaluated = ob.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        result = evaluated.to_mesh()
+        co = np.empty(len(result.vertices) * 3, np.float32)
+        result.vertices.foreach_get("co", co)
+        faces = [tuple(p.vertices) for p in result.polygons]
+        uv = np.empty(len(result.loops) * 2, np.float32)
+        result.attributes[uv_name].data.foreach_get("vector", uv)
+        evaluated.to_mesh_clear()
+    finally:
+        bpy.data.objects.remove(ob)
+        bpy.data.meshes.remove(me)
+    return co.reshape(-1, 3).astype(np.float64), faces, uv.reshape(-1, 2).astype(np.float64)
+
+
+def match_corners(ours, theirs_positions, theirs_faces, same_point=1e-9):
+    """(C,) for each of our corners the index of Blender's matching corner (in
+    face order), or None when vertices or faces do not match one to one.
+
+    Vertices are matched as in ``match_meshes`` (coincident vertices form one
+    class); each face is found by its cyclic sequence of classes, and corners
+    pair up by their position in it."""
+    if len(ours.positions) != len(theirs_positions):
+        return None
+    tree = KDTree(len(theirs_positions))
+    for i, p in enumerate(theirs_positions):
+        tree.insert(p, i)
+    tree.balance()
+    group = np.array([min(j for _, j, _ in tree.find_range(p, same_point))
+                      for p in theirs_positions])
+    mapping = np.array([group[tree.find(p)[1]] for p in ours.positions])
+    where = {}
+    start = 0
+    for f, face in enumerate(theirs_faces):
+        classes = [int(group[v]) for v in face]
+        k = classes.index(min(classes))
+        where[tuple(classes[k:] + classes[:k])] = (start, k, len(face))
+        start += len(face)
+    pairs = np.empty(ours.n_corners, np.int64)
+    for f, face in enumerate(ours.faces()):
+        classes = [int(mapping[v]) for v in face]
+        k = classes.index(min(classes))
+        key = tuple(classes[k:] + classes[:k])
+        if key not in where:
+            return None
+        b_start, b_k, size = where[key]
+        first = ours.face_offsets[f]
+        for j in range(size):
+            pairs[first + j] = b_start + (j - k + b_k) % size
+    return pairs

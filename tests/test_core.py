@@ -127,15 +127,22 @@ def test_stencils_compose_across_levels_and_apply_to_any_width():
     assert dense.shape[0] == composed.n_rows
 
 
-def test_point_attributes_go_through_the_same_stencils():
+def test_point_attributes_are_carried_linearly_like_blender():
+    """Blender's modifier interpolates float point attributes linearly (as
+    Simple does), not through the smoothing masks (tests/test_carried_data_blender.py
+    checks this against Blender); other schemes smooth them with their masks."""
     mesh = meshes.torus_grid(6, 5)
     mesh.point_attributes["height"] = mesh.positions[:, 2].copy()
     mesh.point_attributes["group"] = np.arange(mesh.n_vertices) % 3
     result = schemes.subdivide(mesh, "catmull_clark", 2)
-    assert np.allclose(result.point_attributes["height"], result.positions[:, 2])
+    linear = schemes.Refiner(mesh, "simple", 2).evaluate(mesh.positions[:, 2])
+    assert np.allclose(result.point_attributes["height"], linear)
+    assert not np.allclose(result.point_attributes["height"], result.positions[:, 2])
     assert result.point_attributes["group"].dtype == mesh.point_attributes["group"].dtype
     assert np.array_equal(result.point_attributes["group"][:mesh.n_vertices],
                           mesh.point_attributes["group"])
+    loop = schemes.subdivide(mesh, "loop", 2)
+    assert np.allclose(loop.point_attributes["height"], loop.positions[:, 2])
 
 
 def test_face_edge_and_corner_data_are_carried():
@@ -145,7 +152,7 @@ def test_face_edge_and_corner_data_are_carried():
     mesh.edge_attributes["sharp_edge"][0] = True
     uv = np.random.default_rng(1).random((mesh.n_corners, 2))
     mesh.uv_maps["UVMap"] = uv
-    result = schemes.subdivide(mesh, "catmull_clark", 1)
+    result = schemes.subdivide(mesh, "catmull_clark", 1, uv_smooth="none")   # linear UVs
     sizes = mesh.face_sizes
     assert np.array_equal(result.face_attributes["material_index"],
                           np.repeat(np.arange(mesh.n_faces), sizes))
@@ -243,3 +250,19 @@ def test_regular_patch_is_the_bicubic_b_spline():
         assert np.isclose(bu @ patch @ bv, p[2], atol=1e-9)
         checked += 1
     assert checked > 100
+
+
+@pytest.mark.parametrize("scheme", schemes.SCHEMES)
+def test_predict_faces_matches_the_result(scheme):
+    for mesh in (meshes.mixed_closed(), meshes.torus_grid(6, 5)):
+        for levels in (0, 1, 2):
+            predicted = schemes.predict_faces(mesh, scheme, levels)
+            assert predicted == schemes.subdivide(mesh, scheme, levels).n_faces
+
+
+def test_predict_faces_refuses_what_subdivide_refuses():
+    mesh = meshes.mixed_closed()
+    with pytest.raises(schemes.TopologyError):
+        schemes.predict_faces(mesh, "loop", 1, triangulate=False)
+    with pytest.raises(schemes.OptionError):
+        schemes.predict_faces(mesh, "loop", 1, tension=0.1)

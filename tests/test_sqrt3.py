@@ -385,7 +385,8 @@ def test_the_count_is_read_only_from_this_schemes_results():
     other.metadata["scheme"] = "loop"            # e.g. Loop applied to a √3 result
     assert np.array_equal(schemes.subdivide(other, "sqrt3", 1).positions, from_zero.positions)
     result = schemes.subdivide(fresh, "sqrt3_interpolating", 1)   # another scheme: from 0
-    assert result.metadata == {"scheme": "sqrt3_interpolating", "sqrt3_step": 1}
+    assert result.metadata == {"scheme": "sqrt3_interpolating", "sqrt3_step": 1,
+                               "uv_smooth": "none"}      # UVs are carried linearly
     assert result.n_vertices == from_zero.n_vertices
     for bad in ("one", -1, 1.5, True):
         broken = fresh.copy()
