@@ -24,12 +24,32 @@ UV maps                FLOAT2 CORNER        ``uv_maps[name]``
 ``sharp_edge``         BOOLEAN EDGE         ``edge_attributes["sharp_edge"]``
 ``uv_seam``            BOOLEAN EDGE         ``edge_attributes["uv_seam"]``
 other attributes       see ``_TYPES``       ``{point,corner,face,edge}_attributes``
+vertex groups          deform weights       ``point_attributes[".vertex_group:" + name]``
 =====================  ===================  =====================================
 
 Seams are the ``uv_seam`` attribute in Blender 5.0 and ``.uv_seam`` in 4.x;
 both are read, and they are written under whichever name this Blender uses.
 Internal (dot-prefixed) attributes such as selection are not carried, and
-neither are vertex groups or shape keys.
+neither are shape keys.
+
+Vertex groups (deform weights) are not attributes in Blender (4.2 to 5.0:
+``mesh.attributes`` does not list them; their names live on the Mesh since
+3.0, reached through ``Object.vertex_groups``). They are read only when an
+object is given (``vertex_groups=obj``) and become float64 point attributes
+named ``VERTEX_GROUP_PREFIX + name`` in group order, with NaN where the vertex
+is not in the group (a member of weight 0 holds 0.0). The dot prefix keeps
+them out of the generic attributes written back; ``polymesh_to_mesh(...,
+vertex_groups=True)`` writes them as vertex groups again. How a subdivision
+carries them (linearly, membership as Blender's modifier) is in
+``schemes/carry.py``.
+
+Cost at 100k vertices, two groups, 60% membership (bpy 5.0.1 / 4.2):
+reading is a Python loop over ``mesh.vertices[i].groups``, about 100 / 55 ms
+(there is no bulk API); writing uses ``geometry.attribute_convert`` (a float
+attribute becomes a vertex group in C), about 10 ms per group, with one
+``VertexGroup.add`` call for the members of weight 0, which that operator
+skips; the fallback is ``VertexGroup.add`` per vertex or per distinct weight
+(about 110 ms for random weights).
 """
 
 import numpy as np
@@ -48,7 +68,9 @@ except ImportError:
     from schemes.errors import GeometryError, TopologyError
     from schemes.mesh import PolyMesh, next_corner
 
-__all__ = ["mesh_to_polymesh", "bmesh_to_polymesh", "polymesh_to_mesh"]
+__all__ = ["mesh_to_polymesh", "bmesh_to_polymesh", "polymesh_to_mesh",
+           "read_vertex_groups", "write_vertex_groups", "vertex_groups_of",
+           "VERTEX_GROUP_PREFIX"]
 
 F32 = np.float32
 I32 = np.int32
@@ -75,12 +97,15 @@ _TYPES = {
 _HANDLED = {"position", "crease_edge", "crease_vert", "material_index",
             "sharp_face", "sharp_edge", *_SEAM_NAMES}
 
+# Vertex group ``name`` is the point attribute VERTEX_GROUP_PREFIX + name.
+VERTEX_GROUP_PREFIX = ".vertex_group:"
+
 _DOMAIN_FIELDS = (("POINT", "point_attributes"), ("CORNER", "corner_attributes"),
                   ("FACE", "face_attributes"), ("EDGE", "edge_attributes"))
 
 
 # ========================================================== Mesh -> PolyMesh
-def mesh_to_polymesh(mesh, *, uv=True, attributes=True) -> PolyMesh:
+def mesh_to_polymesh(mesh, *, uv=True, attributes=True, vertex_groups=None) -> PolyMesh:
     """Read a ``bpy.types.Mesh`` (object mode) into a ``PolyMesh``.
 
     Always read: positions, faces, edges, corner edges, edge and vertex creases
@@ -90,7 +115,10 @@ def mesh_to_polymesh(mesh, *, uv=True, attributes=True) -> PolyMesh:
     ``uv=True`` reads every UV map into ``uv_maps``; ``attributes=True`` reads
     every other non-internal FLOAT, INT, INT8, BOOLEAN, FLOAT2, FLOAT_VECTOR,
     FLOAT_COLOR or INT32_2D attribute of the point, corner, face and edge
-    domains (other types are skipped).
+    domains (other types are skipped). ``vertex_groups=obj`` (an Object whose
+    groups are the mesh's, normally the object using it) also reads the
+    vertex groups (see ``read_vertex_groups``) as point attributes
+    ``VERTEX_GROUP_PREFIX + name``.
 
     Loose edges (edges that belong to no face) are dropped, with their creases
     and edge attributes; the remaining edges keep their relative order. Loose
@@ -163,6 +191,10 @@ def mesh_to_polymesh(mesh, *, uv=True, attributes=True) -> PolyMesh:
             values = _get(attr, prop, n * width, buffer).astype(inside, copy=False)
             by_domain[attr.domain][name] = values.reshape(n, width) if width > 1 else values
 
+    if vertex_groups is not None:
+        for group, weights in read_vertex_groups(vertex_groups, mesh).items():
+            point_attributes[VERTEX_GROUP_PREFIX + group] = weights
+
     edges, corner_edges, edge_creases, edge_attributes = _drop_loose_edges(
         edges, corner_edges, edge_creases, edge_attributes)
     return PolyMesh(positions, face_offsets, corner_verts, edges=edges,
@@ -175,7 +207,8 @@ def mesh_to_polymesh(mesh, *, uv=True, attributes=True) -> PolyMesh:
 
 
 # ========================================================= BMesh -> PolyMesh
-def bmesh_to_polymesh(bm, *, uv=True, attributes=True, selected=False) -> PolyMesh:
+def bmesh_to_polymesh(bm, *, uv=True, attributes=True, selected=False,
+                      vertex_groups=None) -> PolyMesh:
     """Read a ``bmesh.types.BMesh`` (for example ``bmesh.from_edit_mesh(me)``).
 
     The same data as ``mesh_to_polymesh``: positions, faces, edges, creases
@@ -185,6 +218,7 @@ def bmesh_to_polymesh(bm, *, uv=True, attributes=True, selected=False) -> PolyMe
     (``edge.seam``) and, with ``attributes=True``, every other generic layer.
     ``selected=True`` adds the face selection as a bool face attribute
     ``".select"``. Loose edges are dropped, as in ``mesh_to_polymesh``.
+    ``vertex_groups=obj`` reads the deform layer under ``obj``'s group names.
 
     BMesh has no bulk API, and a Python pass over its elements costs about
     10 us per face (1 s for 100k faces, UVs included). ``bm.to_mesh`` into a
@@ -196,7 +230,8 @@ def bmesh_to_polymesh(bm, *, uv=True, attributes=True, selected=False) -> PolyMe
     temp = bpy.data.meshes.new(".subdivision_schemes_bmesh_read")
     try:
         bm.to_mesh(temp)
-        pm = mesh_to_polymesh(temp, uv=uv, attributes=attributes)
+        pm = mesh_to_polymesh(temp, uv=uv, attributes=attributes,
+                              vertex_groups=vertex_groups)
         if selected:
             # Faces are kept one-to-one (only loose edges are dropped).
             pm.face_attributes[".select"] = _get_optional(
@@ -207,7 +242,8 @@ def bmesh_to_polymesh(bm, *, uv=True, attributes=True, selected=False) -> PolyMe
 
 
 # ========================================================== PolyMesh -> Mesh
-def polymesh_to_mesh(pm, mesh=None, *, name="Subdivided", calc_edges=False):
+def polymesh_to_mesh(pm, mesh=None, *, name="Subdivided", calc_edges=False,
+                     vertex_groups=False):
     """Write ``pm`` into ``mesh`` (cleared first) or into a new mesh ``name``.
 
     By default the edges are ``pm.edges`` in their order, written together
@@ -225,7 +261,11 @@ def polymesh_to_mesh(pm, mesh=None, *, name="Subdivided", calc_edges=False):
     dtype and shape: float (n,) FLOAT, (n, 2) FLOAT2, (n, 3) FLOAT_VECTOR,
     (n, 4) FLOAT_COLOR; int8 (n,) INT8, other ints (n,) INT, (n, 2) INT32_2D;
     bool (n,) BOOLEAN. Names starting with "." are not written. Materials of
-    a given mesh stay as they are. Returns the mesh.
+    a given mesh stay as they are. ``vertex_groups=True`` (or an Object using
+    ``mesh``) also replaces the mesh's vertex groups by ``pm``'s
+    (``write_vertex_groups``); by default they are left out, because writing
+    them needs an Object (a temporary one when none is given). Returns the
+    mesh.
     """
     _check_for_blender(pm, own_edges=not calc_edges)
     plan = _attribute_plan(pm)   # raises on an unwritable attribute, before any change
@@ -282,8 +322,139 @@ def polymesh_to_mesh(pm, mesh=None, *, name="Subdivided", calc_edges=False):
         else:
             _new(mesh, attr_name, data_type, domain, values)
 
+    if vertex_groups is not False and vertex_groups is not None:
+        holder = vertex_groups if isinstance(vertex_groups, bpy.types.Object) else None
+        write_vertex_groups(holder, mesh, vertex_groups_of(pm))
     mesh.update()
     return mesh
+
+
+# ============================================================ vertex groups
+def vertex_groups_of(pm):
+    """{group name: (n,) float weights, NaN = not a member} held by ``pm``."""
+    cut = len(VERTEX_GROUP_PREFIX)
+    return {name[cut:]: values for name, values in pm.point_attributes.items()
+            if name.startswith(VERTEX_GROUP_PREFIX)}
+
+
+def read_vertex_groups(obj, mesh=None):
+    """The vertex groups of ``mesh`` (default ``obj.data``) under ``obj``'s names.
+
+    Returns {name: (n_vertices,) float64 weights} in group index order, NaN
+    where the vertex is not in the group (weight 0 is a member of weight 0).
+    ``mesh`` may be an evaluated mesh of ``obj``. There is no bulk API for
+    deform weights in Blender 4.2 - 5.0, so this is one Python pass over the
+    vertices (about 1 us per vertex and group membership).
+    """
+    mesh = obj.data if mesh is None else mesh
+    names = [group.name for group in obj.vertex_groups]
+    nv = len(mesh.vertices)
+    dense = np.full((len(names), nv), np.nan)
+    if names and nv:
+        rows, cols, weights = [], [], []
+        for index, vertex in enumerate(mesh.vertices):
+            for element in vertex.groups:
+                rows.append(index)
+                cols.append(element.group)
+                weights.append(element.weight)
+        rows = np.array(rows, dtype=I64)
+        cols = np.array(cols, dtype=I64)
+        ok = cols < len(names)    # a weight may name a group that no longer exists
+        dense[cols[ok], rows[ok]] = np.array(weights, dtype=F64)[ok]
+    return {name: dense[k] for k, name in enumerate(names)}
+
+
+def write_vertex_groups(obj, mesh, groups, *, use_operator=True):
+    """Replace the vertex groups of ``mesh`` by ``groups`` {name: (n,) weights}.
+
+    NaN weights mean "not a member"; the others are clamped to [0, 1] (the
+    range Blender stores) and written as float32. The names are stored on the
+    mesh (Blender 3.0+), so an object that later uses ``mesh`` (``obj.data =
+    mesh``, or Object Info in Geometry Nodes) sees them. ``obj`` is an object
+    whose data is ``mesh``; None (or another object) makes a temporary one.
+
+    ``use_operator=True`` writes each group with ``geometry.attribute_convert``
+    (C speed); pass False where operators must not run (draw or depsgraph
+    callbacks). Either way the result is the same.
+    """
+    nv = len(mesh.vertices)
+    checked = {}
+    for name, weights in groups.items():
+        weights = np.asarray(weights, dtype=F64).reshape(-1)
+        if len(weights) != nv:
+            raise GeometryError(f"vertex group {name!r} has {len(weights)} weights for "
+                                f"{nv} vertices")
+        checked[name] = weights
+    temp = None
+    holder = obj if obj is not None and obj.data == mesh else None
+    if holder is None:
+        holder = temp = bpy.data.objects.new(".subdivision_schemes_vertex_groups", mesh)
+    try:
+        holder.vertex_groups.clear()
+        for name, weights in checked.items():
+            member = ~np.isnan(weights)
+            values = np.clip(np.where(member, weights, 0.0), 0.0, 1.0).astype(F32)
+            if not (use_operator and _convert_group(holder, mesh, name, values)):
+                group = holder.vertex_groups.new(name=name)
+                if group.name != name:
+                    holder.vertex_groups.remove(group)
+                    raise GeometryError(f"cannot create vertex group {name!r}")
+                _add_weights(group, member & (values != 0), values)
+            zero = np.flatnonzero(member & (values == 0))
+            if len(zero):
+                holder.vertex_groups[name].add(zero.tolist(), 0.0, 'REPLACE')
+    finally:
+        if temp is not None:
+            bpy.data.objects.remove(temp)
+
+
+def _add_weights(group, where, values):
+    """``VertexGroup.add`` for the vertices ``where``: one call per distinct
+    weight when weights repeat (painted groups), else one call per vertex."""
+    where = np.flatnonzero(where)
+    unique, inverse = np.unique(values[where], return_inverse=True)
+    add = group.add
+    if 4 * len(unique) > len(where):
+        for index, weight in zip(where.tolist(), values[where].tolist()):
+            add((index,), weight, 'REPLACE')
+        return
+    order = np.argsort(inverse.reshape(-1), kind="stable")
+    bounds = np.searchsorted(inverse.reshape(-1)[order], np.arange(len(unique) + 1))
+    for k, weight in enumerate(unique.tolist()):
+        add(where[order[bounds[k]:bounds[k + 1]]].tolist(), weight, 'REPLACE')
+
+
+def _convert_group(holder, mesh, name, values):
+    """Make group ``name`` from the non-zero ``values`` with
+    ``geometry.attribute_convert``; False (nothing changed) if it cannot run."""
+    if mesh.attributes.get(name) is not None:
+        return False
+    attr = mesh.attributes.new(name, "FLOAT", "POINT")
+    if attr.name != name:
+        mesh.attributes.remove(attr)
+        return False
+    attr.data.foreach_set("value", values)
+    active = mesh.attributes.active
+    previous = active.name if active is not None else None
+    mesh.attributes.active = attr
+    done = False
+    try:
+        with bpy.context.temp_override(object=holder, active_object=holder):
+            if bpy.ops.geometry.attribute_convert.poll():
+                done = bpy.ops.geometry.attribute_convert(mode='VERTEX_GROUP') == {'FINISHED'}
+    except (RuntimeError, TypeError, AttributeError):
+        done = False
+    leftover = mesh.attributes.get(name)
+    if leftover is not None and leftover.domain == "POINT" and leftover.data_type == "FLOAT":
+        mesh.attributes.remove(leftover)
+    if previous is not None and mesh.attributes.get(previous) is not None:
+        mesh.attributes.active = mesh.attributes[previous]
+    group = holder.vertex_groups.get(name)
+    if not done or group is None or group.index != len(holder.vertex_groups) - 1:
+        if group is not None:
+            holder.vertex_groups.remove(group)
+        return False
+    return True
 
 
 # ================================================================== helpers

@@ -35,12 +35,31 @@ SCHEME_ITEMS = tuple(
     for name in schemes.SCHEMES
 )
 
+# Blender's UV Smooth menu, with the core's names (schemes.UV_SMOOTH_MODES).
+UV_SMOOTH_ITEMS = (
+    ("none", "None", "UVs are not smoothed, boundaries are kept sharp"),
+    ("preserve_corners", "Keep Corners", "UVs are smoothed, corners on discontinuous "
+     "boundary are kept sharp"),
+    ("preserve_corners_and_junctions", "Keep Corners, Junctions",
+     "UVs are smoothed, corners on discontinuous boundary and junctions of 3 or more "
+     "regions are kept sharp"),
+    ("preserve_corners_junctions_and_concave", "Keep Corners, Junctions, Concave",
+     "UVs are smoothed, corners on discontinuous boundary, junctions of 3 or more "
+     "regions and darts and concave corners are kept sharp"),
+    ("preserve_boundaries", "Keep Boundaries", "UVs are smoothed, boundaries are kept sharp"),
+    ("smooth_all", "All", "UVs and boundaries are smoothed"),
+)
+assert tuple(item[0] for item in UV_SMOOTH_ITEMS) == tuple(schemes.UV_SMOOTH_MODES)
+
 BOUNDARY_ITEMS = (
     ("edge_only", "All",
      "Smooth boundaries, including corners (Blender's \"All\")"),
     ("edge_and_corner", "Keep Corners",
      "Smooth boundaries, but keep corners sharp (Blender's \"Keep Corners\")"),
 )
+
+
+CONFIRM_FACES = 2_000_000    # invoke asks before making more faces than this
 
 
 class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
@@ -80,6 +99,13 @@ class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
         description="Use the mesh's edge and vertex creases",
         default=True,
     )
+    uv_smooth: EnumProperty(
+        name="UV Smooth",
+        description="How UV maps are smoothed (Catmull-Clark, Loop, Butterfly, Kobbelt; "
+                    "the other schemes carry UVs linearly)",
+        items=UV_SMOOTH_ITEMS,
+        default="preserve_boundaries",
+    )
 
     @classmethod
     def poll(cls, context):
@@ -87,23 +113,53 @@ class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
             obj.type == 'MESH' for obj in context.selected_objects
         )
 
+    def invoke(self, context, event):
+        """Ask before a heavy result: the face count is predicted first."""
+        faces = self.predicted_faces(context)
+        if faces > CONFIRM_FACES:
+            return context.window_manager.invoke_confirm(
+                self, event, title="Subdivide into a heavy mesh?",
+                message=f"{scheme_label(self.scheme)} x{self.levels} makes {faces:,} faces",
+                confirm_text="Subdivide")
+        return self.execute(context)
+
+    def predicted_faces(self, context):
+        """Faces the selected meshes will have (refused meshes count 0; execute
+        reports them)."""
+        total, seen = 0, set()
+        for obj in context.selected_objects:
+            if obj.type != 'MESH' or obj.data.as_pointer() in seen:
+                continue
+            seen.add(obj.data.as_pointer())
+            try:
+                total += schemes.predict_faces(mesh_to_polymesh(obj.data, uv=False,
+                                                                attributes=False),
+                                               self.scheme, self.levels)
+            except schemes.SubdivisionError:
+                pass
+        return total
+
     def execute(self, context):
         objects = [obj for obj in context.selected_objects if obj.type == 'MESH']
         # Objects that share a mesh share the result: subdivide each mesh once.
         new_meshes = {}  # old.as_pointer() -> (old mesh, new mesh)
+        wm = context.window_manager
+        wm.progress_begin(0, max(len(objects), 1))
         try:
-            for obj in objects:
+            for done, obj in enumerate(objects):
+                wm.progress_update(done)
                 old = obj.data
                 if old.as_pointer() in new_meshes:
                     continue
-                pm = mesh_to_polymesh(old)
+                pm = mesh_to_polymesh(old, vertex_groups=obj)
                 result = schemes.subdivide(pm, self.scheme, self.levels,
                                            boundary=self.boundary,
                                            limit=self.use_limit_surface,
-                                           use_creases=self.use_creases)
+                                           use_creases=self.use_creases,
+                                           uv_smooth=self.uv_smooth)
                 new = bpy.data.meshes.new(old.name)
                 new_meshes[old.as_pointer()] = (old, new)
-                polymesh_to_mesh(result, new)
+                polymesh_to_mesh(result, new, vertex_groups=True)
                 if not new.materials:
                     for material in old.materials:
                         new.materials.append(material)
@@ -114,10 +170,17 @@ class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
         except BaseException:
             self._discard(new_meshes)
             raise
+        finally:
+            wm.progress_end()
 
-        # Every mesh succeeded: swap, then drop the originals nobody uses.
+        # Every mesh succeeded: swap, then drop the originals nobody uses. The
+        # vertex group names live on the mesh, so the new mesh brings its own;
+        # the active group is kept.
         for obj in objects:
+            active_group = obj.vertex_groups.active_index
             obj.data = new_meshes[obj.data.as_pointer()][1]
+            if 0 <= active_group < len(obj.vertex_groups):
+                obj.vertex_groups.active_index = active_group
         faces = 0
         for old, new in new_meshes.values():
             faces += len(new.polygons)

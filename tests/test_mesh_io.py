@@ -560,3 +560,114 @@ def test_one_million_quads(scene):
     np.testing.assert_array_equal(back.face_attributes["material_index"],
                                   pm.face_attributes["material_index"])
     bpy.data.meshes.remove(out)
+
+
+# ------------------------------------------------------------ vertex groups
+def grouped_object(scene, name="grouped"):
+    """The hand mesh on an object with three vertex groups: partial membership,
+    members of weight 0, an empty group."""
+    me = hand_mesh(name)
+    ob = bpy.data.objects.new(name, me)
+    scene.collection.objects.link(ob)
+    a = ob.vertex_groups.new(name="Arm")
+    a.add([0, 1, 2], 0.25, 'REPLACE')
+    a.add([3], 0.0, 'REPLACE')
+    a.add([9], 1.0, 'REPLACE')
+    b = ob.vertex_groups.new(name="Body.L")
+    b.add([2, 3, 4, 5], 0.5, 'REPLACE')
+    b.add([6], 0.125, 'REPLACE')
+    ob.vertex_groups.new(name="Empty")
+    return ob
+
+
+def deform_weights(ob, me):
+    names = [g.name for g in ob.vertex_groups]
+    return {(v.index, names[g.group]): g.weight for v in me.vertices for g in v.groups}
+
+
+def test_read_vertex_groups_keeps_membership(scene):
+    ob = grouped_object(scene)
+    groups = mesh_io.read_vertex_groups(ob)
+    assert list(groups) == ["Arm", "Body.L", "Empty"]
+    arm = groups["Arm"]
+    assert arm.dtype == np.float64 and arm.shape == (10,)
+    np.testing.assert_array_equal(arm[:4], [0.25, 0.25, 0.25, 0.0])   # 3: member, weight 0
+    assert np.isnan(arm[4:9]).all() and arm[9] == 1.0
+    assert np.isnan(groups["Empty"]).all()
+    pm = mesh_to_polymesh(ob.data, vertex_groups=ob)
+    assert mesh_io.vertex_groups_of(pm).keys() == groups.keys()
+    assert [k for k in pm.point_attributes if k.startswith(mesh_io.VERTEX_GROUP_PREFIX)] == [
+        mesh_io.VERTEX_GROUP_PREFIX + n for n in groups]
+    assert not mesh_io.vertex_groups_of(mesh_to_polymesh(ob.data))   # only when asked
+
+
+@pytest.mark.parametrize("use_operator", [True, False])
+def test_write_vertex_groups_round_trip(scene, use_operator):
+    ob = grouped_object(scene)
+    want = deform_weights(ob, ob.data)
+    groups = mesh_io.read_vertex_groups(ob)
+    target = polymesh_to_mesh(mesh_to_polymesh(ob.data))
+    assert target.attributes.get("Arm") is None
+    mesh_io.write_vertex_groups(None, target, groups, use_operator=use_operator)
+    holder = bpy.data.objects.new("holder", target)     # the names live on the mesh
+    assert [g.name for g in holder.vertex_groups] == ["Arm", "Body.L", "Empty"]
+    assert deform_weights(holder, target) == want
+    assert not [o for o in bpy.data.objects if o.name.startswith(".subdivision")]
+    assert {a.name for a in target.attributes} == {a.name for a in
+                                                   polymesh_to_mesh(mesh_to_polymesh(ob.data)).attributes}
+    assert_valid(target)
+
+
+def test_write_vertex_groups_replaces_clamps_and_checks(scene):
+    ob = grouped_object(scene)
+    nv = len(ob.data.vertices)
+    weights = np.full(nv, np.nan)
+    weights[[0, 1, 2]] = [-0.5, 0.5, 7.0]
+    mesh_io.write_vertex_groups(ob, ob.data, {"New": weights})
+    assert [g.name for g in ob.vertex_groups] == ["New"]
+    assert deform_weights(ob, ob.data) == {(0, "New"): 0.0, (1, "New"): 0.5, (2, "New"): 1.0}
+    with pytest.raises(GeometryError, match="3 weights"):
+        mesh_io.write_vertex_groups(ob, ob.data, {"Bad": np.zeros(3)})
+    assert [g.name for g in ob.vertex_groups] == ["New"]     # checked before any change
+
+
+def test_polymesh_to_mesh_writes_vertex_groups_only_when_asked(scene):
+    ob = grouped_object(scene)
+    pm = mesh_to_polymesh(ob.data, vertex_groups=ob)
+    plain = polymesh_to_mesh(pm)
+    assert not any(a.name.startswith(".vertex_group") for a in plain.attributes)
+    assert len(bpy.data.objects.new("p", plain).vertex_groups) == 0
+    grouped = polymesh_to_mesh(pm, vertex_groups=True)
+    holder = bpy.data.objects.new("g", grouped)
+    assert deform_weights(holder, grouped) == deform_weights(ob, ob.data)
+    assert_valid(grouped)
+
+
+def test_bmesh_reads_vertex_groups(scene):
+    ob = grouped_object(scene)
+    bm = bmesh.new()
+    bm.from_mesh(ob.data)
+    pm = bmesh_to_polymesh(bm, vertex_groups=ob)
+    bm.free()
+    groups = mesh_io.vertex_groups_of(pm)
+    want = mesh_io.read_vertex_groups(ob)
+    assert list(groups) == list(want)
+    for name in want:
+        np.testing.assert_array_equal(groups[name], want[name])
+
+
+def test_subdivided_vertex_groups_follow_blender_rules(scene):
+    """Linear weights; base vertices keep membership, new ones need weight != 0."""
+    import schemes
+    ob = grouped_object(scene)
+    pm = mesh_to_polymesh(ob.data, vertex_groups=ob)
+    out = schemes.subdivide(pm, "catmull_clark", 1)
+    arm = mesh_io.vertex_groups_of(out)["Arm"]
+    n = pm.n_vertices
+    np.testing.assert_array_equal(arm[:n], mesh_io.vertex_groups_of(pm)["Arm"])
+    e01 = pm.edge_index(np.array([[0, 1]]))[0]
+    assert arm[n + e01] == 0.25                                  # midpoint of two members
+    assert np.isnan(mesh_io.vertex_groups_of(out)["Empty"]).all()
+    # a scheme Blender does not have: weights through its own stencils, same membership rule
+    loop = mesh_io.vertex_groups_of(schemes.subdivide(pm, "loop", 1))["Arm"]
+    assert np.isfinite(loop).sum() > 0 and np.isnan(loop).sum() > 0
