@@ -10,8 +10,10 @@ root (tests, bench scripts), where ``..schemes`` does not exist.
 def _classes():
     from .object_subdivide import OBJECT_OT_subdivision_schemes_subdivide
     from .curve_subdivide import OBJECT_OT_subdivision_schemes_subdivide_curve
+    from .edit_subdivide import MESH_OT_subdivision_schemes_subdivide_selected
     return (OBJECT_OT_subdivision_schemes_subdivide,
-            OBJECT_OT_subdivision_schemes_subdivide_curve)
+            OBJECT_OT_subdivision_schemes_subdivide_curve,
+            MESH_OT_subdivision_schemes_subdivide_selected)
 
 
 def register() -> None:

@@ -38,8 +38,10 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        PointerProperty, StringProperty)
 
 from .. import schemes
-from .mesh_io import bmesh_to_polymesh, mesh_to_polymesh, polymesh_to_mesh
-from .object_subdivide import BOUNDARY_ITEMS, SCHEME_ITEMS, scheme_label
+from .mesh_io import (bmesh_to_polymesh, mesh_to_polymesh, polymesh_to_mesh,
+                      vertex_groups_of, write_vertex_groups)
+from .object_subdivide import (BOUNDARY_ITEMS, CONFIRM_FACES, SCHEME_ITEMS,
+                               UV_SMOOTH_ITEMS, scheme_label)
 
 CARRIER_TAG = "subdivision_schemes_carrier"
 CARRIER_NAME = "Subdivision Schemes Carrier"
@@ -49,20 +51,6 @@ RESULT_PREFIX = ".Subdivision Schemes"    # dot: hidden from ID lists
 DEBOUNCE_S = 0.02                         # viewport: coalesce one burst of edits
 RENDER_IDLE_S = 1.0                       # render result: after this long idle
 MAX_LEVELS = 6
-
-UV_SMOOTH_ITEMS = (
-    ("none", "None", "UVs are not smoothed, boundaries are kept sharp"),
-    ("preserve_corners", "Keep Corners", "UVs are smoothed, corners on discontinuous "
-     "boundary are kept sharp"),
-    ("preserve_corners_and_junctions", "Keep Corners, Junctions",
-     "UVs are smoothed, corners on discontinuous boundary and junctions of 3 or more "
-     "regions are kept sharp"),
-    ("preserve_corners_junctions_and_concave", "Keep Corners, Junctions, Concave",
-     "UVs are smoothed, corners on discontinuous boundary, junctions of 3 or more "
-     "regions and darts and concave corners are kept sharp"),
-    ("preserve_boundaries", "Keep Boundaries", "UVs are smoothed, boundaries are kept sharp"),
-    ("smooth_all", "All", "UVs and boundaries are smoothed"),
-)
 
 # Scheme option -> settings property: "<scheme>_<option>" when that exists
 # (options whose default differs per scheme), else "<option>".
@@ -271,6 +259,7 @@ def add_modifier(cage, scheme, name=None):
     """Add a live modifier to ``cage`` and compute its result; returns it."""
     mod = cage.modifiers.new(name or f"{scheme_label(scheme)} Subdivision", 'NODES')
     mod.node_group = carrier_group()
+    mod.show_in_editmode = True       # like Subdivision Surface: shown while editing
     with _state.quiet():
         settings = cage.subdivision_schemes_modifiers.add()
         settings.name = mod.name
@@ -367,9 +356,10 @@ def read_cage(cage):
     """The cage as a PolyMesh: edit BMesh in edit mode, else the mesh with its
     relative shape keys mixed in."""
     mesh = cage.data
+    groups = cage if len(cage.vertex_groups) else None
     if mesh.is_editmode:
-        return bmesh_to_polymesh(bmesh.from_edit_mesh(mesh))
-    pm = mesh_to_polymesh(mesh)
+        return bmesh_to_polymesh(bmesh.from_edit_mesh(mesh), vertex_groups=groups)
+    pm = mesh_to_polymesh(mesh, vertex_groups=groups)
     mixed = shape_key_positions(cage)
     if mixed is not None:
         pm.positions = mixed
@@ -482,11 +472,9 @@ def _settings_key(settings, levels):
 
 
 def _core_options(settings):
-    options = dict(boundary=settings.boundary, limit=settings.use_limit_surface,
-                   use_creases=settings.use_creases, **scheme_options(settings))
-    if hasattr(schemes, "UV_SMOOTH_MODES"):
-        options["uv_smooth"] = settings.uv_smooth
-    return options
+    return dict(boundary=settings.boundary, limit=settings.use_limit_surface,
+                use_creases=settings.use_creases, uv_smooth=settings.uv_smooth,
+                **scheme_options(settings))
 
 
 def _same_except_positions(a, b):
@@ -494,14 +482,25 @@ def _same_except_positions(a, b):
     if a is None or b is None or a.n_vertices != b.n_vertices:
         return False
     arrays = ("face_offsets", "corner_verts", "edges", "edge_creases", "vertex_creases")
-    if not all(np.array_equal(getattr(a, n), getattr(b, n)) for n in arrays):
+    if not all(_equal(getattr(a, n), getattr(b, n)) for n in arrays):
         return False
     for field in ("uv_maps", "point_attributes", "corner_attributes",
                   "face_attributes", "edge_attributes"):
         da, db = getattr(a, field), getattr(b, field)
-        if da.keys() != db.keys() or not all(np.array_equal(da[k], db[k]) for k in da):
+        if da.keys() != db.keys() or not all(_equal(da[k], db[k]) for k in da):
             return False
     return True
+
+
+def _equal(a, b):
+    """Array equality; NaN equals NaN (vertex-group weights use NaN for "not
+    a member")."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return False
+    if np.issubdtype(a.dtype, np.floating) and np.issubdtype(b.dtype, np.floating):
+        return bool(np.array_equal(a, b, equal_nan=True))
+    return bool(np.array_equal(a, b))
 
 
 def _write_positions(mesh, positions):
@@ -513,6 +512,10 @@ def _write_positions(mesh, positions):
 def _write_full(target, pm, cage_mesh):
     mesh = target.data
     polymesh_to_mesh(pm, mesh)
+    groups = vertex_groups_of(pm)
+    if groups or len(target.vertex_groups):
+        # No operators inside depsgraph handlers: the per-group ``add`` path.
+        write_vertex_groups(target, mesh, groups, use_operator=False)
     mesh.materials.clear()
     for material in cage_mesh.materials:
         mesh.materials.append(material)
@@ -812,7 +815,10 @@ def apply_modifier(cage, mod):
     settings = settings_of(mod)
     name = mod.name
     with _state.quiet(), bpy.context.temp_override(object=cage, active_object=cage):
-        bpy.ops.object.modifier_apply(modifier=name)
+        try:
+            bpy.ops.object.modifier_apply(modifier=name)
+        except RuntimeError as err:          # e.g. "cannot be applied to multi-user data"
+            return f"{name}: {str(err).removeprefix('Error: ').strip()}"
         if settings is not None:
             entries = cage.subdivision_schemes_modifiers
             entries.remove(list(entries).index(settings))
@@ -839,9 +845,6 @@ class OBJECT_OT_subdivision_schemes_remove_modifier(bpy.types.Operator):
             return {'CANCELLED'}
         remove_modifier(context.object, mod)
         return {'FINISHED'}
-
-
-CONFIRM_FACES = 2_000_000    # ask before applying more faces than this
 
 
 def predicted_faces(cage, settings, levels):

@@ -436,9 +436,7 @@ def test_apply_gives_real_mesh_data(live, mesh_io):
     obj = add_object()
     mod = live.add_modifier(obj, "loop")
     live.settings_of(mod).levels = 2
-    uv = ({"uv_smooth": live.settings_of(mod).uv_smooth}
-          if hasattr(live.schemes, "UV_SMOOTH_MODES") else {})
-    expected = core_result(mesh_io, obj, "loop", 2, **uv)
+    expected = core_result(mesh_io, obj, "loop", 2, uv_smooth=live.settings_of(mod).uv_smooth)
     results = [o.name for o in live.owned_results(mod)]
     with bpy.context.temp_override(object=obj, active_object=obj):
         assert bpy.ops.object.subdivision_schemes_apply_modifier(
@@ -451,6 +449,17 @@ def test_apply_gives_real_mesh_data(live, mesh_io):
     assert set(applied.uv_maps) == set(expected.uv_maps)
     for name in expected.uv_maps:
         assert np.abs(applied.uv_maps[name] - expected.uv_maps[name]).max() < 1e-5
+
+
+def test_apply_on_shared_mesh_is_refused_cleanly(live):
+    obj = add_object("cube")
+    mod = live.add_modifier(obj, "loop")
+    other = obj.copy()
+    bpy.context.scene.collection.objects.link(other)
+    with bpy.context.temp_override(object=obj, active_object=obj):
+        with pytest.raises(RuntimeError, match="multi-user"):
+            bpy.ops.object.subdivision_schemes_apply_modifier(modifier=mod.name)
+    assert live.carriers(obj) and len(obj.data.polygons) == 6
 
 
 def test_blenders_own_apply_works_too(live, mesh_io):
@@ -541,3 +550,44 @@ def test_panel_draws_only_existing_properties(live, installed_extension):
         live.remove_modifier(obj, mod)
     assert {"levels", "render_levels", "uv_smooth", "butterfly_tension",
             "kobbelt_tension", "loop_beta", "triangulate"} <= set(drawn)
+
+
+def test_vertex_groups_reach_the_evaluated_mesh_and_apply(live, mesh_io):
+    """Weights are carried like Blender's modifier carries them (linearly,
+    membership kept), so an Armature below the carrier finds its groups."""
+    obj = add_object()
+    n = len(obj.data.vertices)
+    left = obj.vertex_groups.new(name="Left")
+    left.add([i for i in range(n) if obj.data.vertices[i].co.x > 0], 0.75, 'REPLACE')
+    obj.vertex_groups.new(name="Empty")
+    mod = live.add_modifier(obj, "catmull_clark")
+    live.settings_of(mod).uv_smooth = "none"
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    shown = mesh_io.read_vertex_groups(obj, obj.evaluated_get(depsgraph).data)
+    theirs_obj = obj.copy()
+    theirs_obj.modifiers.clear()
+    bpy.context.scene.collection.objects.link(theirs_obj)
+    sub = theirs_obj.modifiers.new("Subdivision", "SUBSURF")
+    sub.levels, sub.use_limit_surface = 1, False
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    theirs_eval = theirs_obj.evaluated_get(depsgraph)
+    theirs = mesh_io.read_vertex_groups(theirs_obj, theirs_eval.data)
+    ours_positions = evaluated(obj)[0]
+    their_positions = np.array([v.co for v in theirs_eval.data.vertices])
+    order = [int(np.argmin(np.linalg.norm(their_positions - p, axis=1))) for p in ours_positions]
+    for name in ("Left", "Empty"):
+        assert np.array_equal(np.isnan(shown[name]), np.isnan(theirs[name][order])), name
+        member = ~np.isnan(shown[name])
+        assert np.abs(shown[name][member] - theirs[name][order][member]).max(initial=0) < 1e-6
+    bpy.data.objects.remove(theirs_obj)
+    # weight-only edits are seen too
+    left.add([0], 0.1, 'REPLACE')
+    obj.data.update()
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    assert mesh_io.read_vertex_groups(obj, obj.evaluated_get(depsgraph).data)["Left"][0] == \
+        pytest.approx(0.1)
+    with bpy.context.temp_override(object=obj, active_object=obj):
+        bpy.ops.object.subdivision_schemes_apply_modifier(modifier=mod.name)
+    assert [g.name for g in obj.vertex_groups] == ["Left", "Empty"]
+    assert mesh_io.read_vertex_groups(obj)["Left"][0] == pytest.approx(0.1)

@@ -5,6 +5,7 @@ import bpy
 
 from ..operators.object_subdivide import OBJECT_OT_subdivision_schemes_subdivide
 from ..operators.curve_subdivide import OBJECT_OT_subdivision_schemes_subdivide_curve
+from ..operators.edit_subdivide import MESH_OT_subdivision_schemes_subdivide_selected
 
 from ..operators import live_modifier as live
 from ..operators.object_subdivide import SCHEME_ITEMS, scheme_label
@@ -69,7 +70,9 @@ def draw_carrier(layout, context, obj, mod):
     advanced = layout.column()
     advanced.prop(settings, "use_creases")
     advanced.prop(settings, "boundary")
-    advanced.prop(settings, "uv_smooth")
+    uv_row = advanced.row()
+    uv_row.active = bool(getattr(scheme, "face_varying", False))   # else UVs are linear
+    uv_row.prop(settings, "uv_smooth")
     viewport, _render = live.owned_results(mod)
     layout.label(text=f"Result: {len(viewport.data.polygons):,} faces "
                       f"(render: {_render_faces(obj, mod, settings)})")
@@ -108,6 +111,7 @@ def menu_object_subdivide(self, context):
     self.layout.operator(OBJECT_OT_subdivision_schemes_subdivide_curve.bl_idname)
 
 
+def menu_edit_subdivide_selected(self, context):
     self.layout.separator()
     self.layout.operator(MESH_OT_subdivision_schemes_subdivide_selected.bl_idname)
 
@@ -116,6 +120,7 @@ def register() -> None:
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.types.VIEW3D_MT_object.append(menu_object_subdivide)
+    bpy.types.VIEW3D_MT_edit_mesh_faces.append(menu_edit_subdivide_selected)
     if _MODIFIER_MENU is not None:
         _MODIFIER_MENU.append(menu_modifier_add)
 
@@ -123,6 +128,7 @@ def register() -> None:
 def unregister() -> None:
     if _MODIFIER_MENU is not None:
         _MODIFIER_MENU.remove(menu_modifier_add)
+    bpy.types.VIEW3D_MT_edit_mesh_faces.remove(menu_edit_subdivide_selected)
     bpy.types.VIEW3D_MT_object.remove(menu_object_subdivide)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)
