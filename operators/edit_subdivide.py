@@ -528,12 +528,14 @@ if bpy is not None and mesh_to_polymesh is not None:
                    "FLOAT_COLOR": ("color", 4, np.float32),
                    "INT32_2D": ("value", 2, np.int32)}
 
-    def read_edit_mesh(bm):
-        """(PolyMesh with every edge, loose ones included; face selection)."""
+    def read_edit_mesh(bm, obj=None):
+        """(PolyMesh with every edge, loose ones included; face selection).
+        ``obj``: read its vertex groups too."""
         temp = bpy.data.meshes.new(".subdivision_schemes_edit_read")
         try:
             bm.to_mesh(temp)
-            pm = mesh_to_polymesh(temp)
+            groups = obj if obj is not None and len(obj.vertex_groups) else None
+            pm = mesh_to_polymesh(temp, vertex_groups=groups)
             nf, ne, nc = len(temp.polygons), len(temp.edges), len(temp.loops)
             selected = np.zeros(nf, dtype=bool)
             temp.polygons.foreach_get("select", selected)
@@ -640,7 +642,7 @@ if bpy is not None and mesh_to_polymesh is not None:
                             wm.progress_update(int(90 * (i + fraction) / steps))
                     me = obj.data
                     bm = bmesh.from_edit_mesh(me)
-                    pm, selected = read_edit_mesh(bm)
+                    pm, selected = read_edit_mesh(bm, obj)
                     if not selected.any():
                         continue
                     try:
@@ -652,7 +654,7 @@ if bpy is not None and mesh_to_polymesh is not None:
                         raise schemes.SubdivisionError(f"{obj.name}: {err}") from None
                     temp = bpy.data.meshes.new(".subdivision_schemes_edit_result")
                     temps.append(temp)
-                    polymesh_to_mesh(result, temp)
+                    polymesh_to_mesh(result, temp, vertex_groups=bool(len(obj.vertex_groups)))
                     _select_faces(temp, result, new_faces)
                     results.append((obj, temp, int(new_faces.sum())))
                 # Every object succeeded: only now is any edit mesh changed.

@@ -434,3 +434,35 @@ def test_edit_mode_stays_and_new_faces_are_selected(installed_extension, empty_s
         bpy.ops.object.mode_set(mode='OBJECT')
     assert len(bpy.data.meshes) == 1      # the temporary meshes are gone
 
+
+
+def test_vertex_groups_survive_and_follow_the_region(installed_extension, empty_scene):
+    """Vertex groups are kept on the whole mesh: untouched vertices keep their
+    weights and membership; region vertices carry them like the core does."""
+    obj = add_object("grid")
+    me = obj.data
+    group = obj.vertex_groups.new(name="Weights")
+    obj.vertex_groups.new(name="Unused")
+    group.add(list(range(0, len(me.vertices), 2)), 0.5, 'REPLACE')
+    old_positions = np.array([v.co[:] for v in me.vertices])
+    old_weights = np.where(np.arange(len(me.vertices)) % 2 == 0, 0.5, np.nan)
+    mask = grid_mask(obj)
+    select_faces(obj, mask)
+    assert run_edit(obj, scheme="catmull_clark", levels=1) == {'FINISHED'}
+    assert [g.name for g in obj.vertex_groups] == ["Weights", "Unused"]
+    from operators.mesh_io import mesh_to_polymesh, read_vertex_groups
+    weights = read_vertex_groups(obj)["Weights"]
+    assert np.isnan(read_vertex_groups(obj)["Unused"]).all()
+    # vertices that stayed where they were (outside the region and on its
+    # pinned border) keep weight and membership exactly
+    new_positions = mesh_to_polymesh(me).positions
+    kept = 0
+    for old, position in enumerate(old_positions):
+        same = np.flatnonzero((new_positions == position.astype(np.float32)).all(axis=1))
+        if len(same):
+            kept += 1
+            assert np.array_equal(weights[same[0]], old_weights[old], equal_nan=True)
+    assert kept > len(old_positions) // 2
+    assert len(weights) == len(new_positions) > len(old_positions)
+    new_members = ~np.isnan(weights)
+    assert new_members.sum() > np.sum(~np.isnan(old_weights))   # the region carries them
