@@ -576,7 +576,13 @@ def test_vertex_groups_reach_the_evaluated_mesh_and_apply(live, mesh_io):
     their_positions = np.array([v.co for v in theirs_eval.data.vertices])
     order = [int(np.argmin(np.linalg.norm(their_positions - p, axis=1))) for p in ours_positions]
     for name in ("Left", "Empty"):
-        assert np.array_equal(np.isnan(shown[name]), np.isnan(theirs[name][order])), name
+        # Blender 5.1+ also keeps zero-weight new vertices as members (see
+        # tests/test_carried_data_blender.py, assert_membership)
+        extra = np.isnan(shown[name]) & ~np.isnan(theirs[name][order])
+        if bpy.app.version < (5, 1, 0):
+            assert not extra.any(), name
+        assert (theirs[name][order][extra] == 0).all(), name
+        assert not (~np.isnan(shown[name]) & np.isnan(theirs[name][order])).any(), name
         member = ~np.isnan(shown[name])
         assert np.abs(shown[name][member] - theirs[name][order][member]).max(initial=0) < 1e-6
     bpy.data.objects.remove(theirs_obj)
