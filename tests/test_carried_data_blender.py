@@ -52,10 +52,11 @@ GROUPS = ("Left", "Top")
 
 
 # Blender 5.1+ (checked on bpy 5.3.0) makes a new vertex a member of a group
-# when any vertex it is interpolated from is a member, even at weight 0;
-# Blender 4.2-5.0 only when its weight is not 0. Ours follows 4.2-5.0 on every
-# version (a known gap, not yet switched by version): on 5.1+ the tests check
-# exactly that difference and nothing looser.
+# when any vertex of the base face it is interpolated in is a member, even at
+# weight 0 (for a point on a base edge: the face that claims the edge first in
+# Blender's threaded loop, so not always the same face); Blender 4.2-5.0 only
+# when its weight is not 0. Ours follows 4.2-5.0 on every version (a known gap):
+# on 5.1+ the tests check exactly that difference and nothing looser.
 ANY_SOURCE_MEMBERSHIP = bpy.app.version >= (5, 1, 0)
 
 
