@@ -44,7 +44,7 @@ import numpy as np
 try:
     import bpy
     import bmesh
-    from bpy.props import BoolProperty, EnumProperty, IntProperty
+    from bpy.props import EnumProperty
 except ImportError:      # pragma: no cover - subdivide_selected needs NumPy only
     bpy = None
 
@@ -515,7 +515,7 @@ def _assemble(pm, selected, sub, region_verts, region_edges, pinned, res, anchor
 # ============================================================ the Blender part
 try:   # inside the add-on; not when this file is imported from the repository root
     from .mesh_io import mesh_to_polymesh, polymesh_to_mesh
-    from .object_subdivide import BOUNDARY_ITEMS, SCHEME_ITEMS, scheme_label
+    from .object_subdivide import BOUNDARY_ITEMS, SubdivideProperties, scheme_label
 except ImportError:
     mesh_to_polymesh = None
 
@@ -580,7 +580,8 @@ if bpy is not None and mesh_to_polymesh is not None:
             objects = [context.edit_object] if context.edit_object else []
         return [obj for obj in objects if obj is not None and obj.type == 'MESH']
 
-    class MESH_OT_subdivision_schemes_subdivide_selected(bpy.types.Operator):
+    class MESH_OT_subdivision_schemes_subdivide_selected(SubdivideProperties,
+                                                          bpy.types.Operator):
         """Subdivide the selected faces with a subdivision scheme; the other faces
         stay as they are and take the new points on the shared edges"""
 
@@ -588,20 +589,7 @@ if bpy is not None and mesh_to_polymesh is not None:
         bl_label = "Subdivide Selected Faces (Subdivision Schemes)"
         bl_options = {'REGISTER', 'UNDO'}
 
-        scheme: EnumProperty(
-            name="Scheme",
-            description="Subdivision scheme",
-            items=SCHEME_ITEMS,
-            default="catmull_clark" if "catmull_clark" in schemes.SCHEMES
-            else schemes.SCHEMES[0],
-        )
-        levels: IntProperty(
-            name="Levels",
-            description="Number of subdivision steps",
-            default=1,
-            min=1,
-            max=6,
-        )
+        # scheme, levels, use_creases, use_limit_surface: SubdivideProperties
         boundary: EnumProperty(
             name="Boundary Smooth",
             description="Controls how the mesh's own open boundaries inside the "
@@ -609,16 +597,6 @@ if bpy is not None and mesh_to_polymesh is not None:
                         "faces always stays in place)",
             items=BOUNDARY_ITEMS,
             default="edge_only",
-        )
-        use_creases: BoolProperty(
-            name="Use Creases",
-            description="Use the mesh's edge and vertex creases",
-            default=True,
-        )
-        use_limit_surface: BoolProperty(
-            name="Use Limit Surface",
-            description="Place the new vertices on the limit surface",
-            default=False,
         )
 
         @classmethod

@@ -276,11 +276,15 @@ def remove_modifier(cage, mod):
     results = [obj for obj in (*owned_results(mod), *result_objects(mod)) if obj is not None]
     settings = settings_of(mod)
     with _state.quiet():
-        if settings is not None:
-            entries = cage.subdivision_schemes_modifiers
-            entries.remove(list(entries).index(settings))
+        _remove_settings(cage, settings)
         cage.modifiers.remove(mod)
     _remove_results(results)
+
+
+def _remove_settings(cage, settings):
+    if settings is not None:
+        entries = cage.subdivision_schemes_modifiers
+        entries.remove(list(entries).index(settings))
 
 
 def _remove_results(results):
@@ -819,9 +823,7 @@ def apply_modifier(cage, mod):
             bpy.ops.object.modifier_apply(modifier=name)
         except RuntimeError as err:          # e.g. "cannot be applied to multi-user data"
             return f"{name}: {str(err).removeprefix('Error: ').strip()}"
-        if settings is not None:
-            entries = cage.subdivision_schemes_modifiers
-            entries.remove(list(entries).index(settings))
+        _remove_settings(cage, settings)
     _remove_results(results)
     return None
 

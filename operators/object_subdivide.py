@@ -62,12 +62,9 @@ BOUNDARY_ITEMS = (
 CONFIRM_FACES = 2_000_000    # invoke asks before making more faces than this
 
 
-class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
-    """Subdivide the selected mesh objects with a subdivision scheme"""
-
-    bl_idname = "object.subdivision_schemes_subdivide"
-    bl_label = "Subdivide (Subdivision Schemes)"
-    bl_options = {'REGISTER', 'UNDO'}
+class SubdivideProperties:
+    """The settings every subdivide operator shares (a mix-in: Blender also
+    registers the annotated properties of an operator's base classes)."""
 
     scheme: EnumProperty(
         name="Scheme",
@@ -88,10 +85,9 @@ class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
         items=BOUNDARY_ITEMS,
         default="edge_only",
     )
-
     use_limit_surface: BoolProperty(
         name="Use Limit Surface",
-        description="Place vertices on the limit surface (Catmull-Clark)",
+        description="Place vertices on the scheme's limit surface",
         default=False,
     )
     use_creases: BoolProperty(
@@ -99,6 +95,15 @@ class OBJECT_OT_subdivision_schemes_subdivide(bpy.types.Operator):
         description="Use the mesh's edge and vertex creases",
         default=True,
     )
+
+
+class OBJECT_OT_subdivision_schemes_subdivide(SubdivideProperties, bpy.types.Operator):
+    """Subdivide the selected mesh objects with a subdivision scheme"""
+
+    bl_idname = "object.subdivision_schemes_subdivide"
+    bl_label = "Subdivide (Subdivision Schemes)"
+    bl_options = {'REGISTER', 'UNDO'}
+
     uv_smooth: EnumProperty(
         name="UV Smooth",
         description="How UV maps are smoothed (Catmull-Clark, Loop, Butterfly, Kobbelt; "
