@@ -28,7 +28,7 @@ help:
 	@echo "venv                 create $(VENV) (Python 3.11, bpy 5.0.1, pymeshlab, pytest)"
 	@echo "test                 run the test suite in $(VENV)"
 	@echo "build                build and validate dist/subdivision_schemes-<version>.zip"
-	@echo "demo                 run tools/demo.py"
+	@echo "demo                 run tools/demo.py: OBJs of every scheme and the visual report (out/demo/)"
 	@echo "test-blender-compat  run the suite on bpy 4.2 LTS (numpy 1.26) and bpy 5.3 (numpy 2, Python 3.13)"
 	@echo "clean                remove build output and caches (distclean: also the venvs)"
 
@@ -45,8 +45,10 @@ test: venv
 build: venv
 	$(VPY) tools/build_extension.py
 
+# DEMO_FLAGS: e.g. --engine WORKBENCH, --size 480, --no-report (tools/demo.py --help)
+DEMO_FLAGS ?=
 demo: venv
-	$(VPY) tools/demo.py
+	$(VPY) tools/demo.py $(DEMO_FLAGS)
 
 $(VENV42)/.installed: Makefile
 	test -x $(VENV42)/bin/python || $(PY) -m venv $(VENV42)

@@ -11,9 +11,13 @@ def _classes():
     from .object_subdivide import OBJECT_OT_subdivision_schemes_subdivide
     from .curve_subdivide import OBJECT_OT_subdivision_schemes_subdivide_curve
     from .edit_subdivide import MESH_OT_subdivision_schemes_subdivide_selected
+    from .compare import OBJECT_OT_subdivision_schemes_compare
+    from .report import OBJECT_OT_subdivision_schemes_write_report
     return (OBJECT_OT_subdivision_schemes_subdivide,
             OBJECT_OT_subdivision_schemes_subdivide_curve,
-            MESH_OT_subdivision_schemes_subdivide_selected)
+            MESH_OT_subdivision_schemes_subdivide_selected,
+            OBJECT_OT_subdivision_schemes_compare,
+            OBJECT_OT_subdivision_schemes_write_report)
 
 
 def register() -> None:

@@ -17,6 +17,7 @@ from .stencil import LevelStencil, Stencil, compose_levels
 from .topology import Topology
 from .curves import subdivide_curve, CURVE_SCHEMES
 from .predict import predict_faces
+from . import metrics
 from . import registry as _registry  # registers the schemes
 from .refine import scheme_names as _scheme_names
 
@@ -25,4 +26,5 @@ SCHEMES = _scheme_names()
 __all__ = ["PolyMesh", "subdivide", "Refiner", "SCHEMES", "Stencil", "LevelStencil",
            "compose_levels", "Topology", "get_face_budget", "set_face_budget",
            "SubdivisionError", "TopologyError", "GeometryError", "BudgetError",
-           "OptionError", "subdivide_curve", "CURVE_SCHEMES", "UV_SMOOTH_MODES", "predict_faces"]
+           "OptionError", "subdivide_curve", "CURVE_SCHEMES", "UV_SMOOTH_MODES", "predict_faces",
+           "metrics"]

@@ -1,14 +1,18 @@
 """The main job on the bundled sample: subdivide it with every scheme.
 
     make demo            # or: .venv/bin/python tools/demo.py [--levels 3] [--out out/demo]
+                         #     [--report-levels 2] [--engine CYCLES|WORKBENCH] [--no-report]
 
 Reads samples/suzanne.obj, gives it a few creases, subdivides it with every
 scheme in schemes.SCHEMES at levels 1..N (and Catmull-Clark's limit surface),
 then a closed and an open polyline with every curve scheme, writes each result
-as an OBJ and prints tables of counts and times.
+as an OBJ and prints tables of counts and times. Then (needs bpy) the visual
+report: every scheme against Blender's Catmull-Clark at --report-levels,
+pictures and tables in <out>/report/index.html (tools/report.py).
 """
 
 import argparse
+import importlib.util
 import sys
 import time
 from pathlib import Path
@@ -82,13 +86,36 @@ def _write_polyline(points, closed, path):
         handle.write("l " + " ".join(map(str, order)) + "\n")
 
 
+def run_report(levels, out_dir, engine, size):
+    """The visual report of every scheme on the sample (tools/report.py)."""
+    if importlib.util.find_spec("bpy") is None:
+        print("\nreport: skipped, the bpy module is not installed (make venv)")
+        return None
+    spec = importlib.util.spec_from_file_location("subdivision_schemes_report_tool",
+                                                  ROOT / "tools" / "report.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool.run(sample_mesh(), out_dir, levels=levels, engine=engine, size=size,
+                    source="samples/suzanne.obj, ear outlines creased 0.7, "
+                           "2 vertex creases")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--levels", type=int, default=3)
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
+    parser.add_argument("--report-levels", type=int, default=2)
+    parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
+    parser.add_argument("--size", type=int, default=320, help="report: pixels per panel")
+    parser.add_argument("--no-report", dest="report", action="store_false",
+                        help="skip the visual report (and bpy)")
     args = parser.parse_args(argv)
+    start = time.perf_counter()
     run(args.levels, args.out.resolve())
     run_curves(args.levels + 1, args.out.resolve())
+    if args.report:
+        run_report(args.report_levels, args.out.resolve() / "report", args.engine, args.size)
+    print(f"\ndemo: {time.perf_counter() - start:.1f} s")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ import bpy
 from ..operators.object_subdivide import OBJECT_OT_subdivision_schemes_subdivide
 from ..operators.curve_subdivide import OBJECT_OT_subdivision_schemes_subdivide_curve
 from ..operators.edit_subdivide import MESH_OT_subdivision_schemes_subdivide_selected
+from ..operators.compare import OBJECT_OT_subdivision_schemes_compare
 
 from ..operators import live_modifier as live
 from ..operators.object_subdivide import SCHEME_ITEMS, scheme_label
@@ -73,6 +74,11 @@ def draw_carrier(layout, context, obj, mod):
     uv_row = advanced.row()
     uv_row.active = bool(getattr(scheme, "face_varying", False))   # else UVs are linear
     uv_row.prop(settings, "uv_smooth")
+    op = layout.operator(OBJECT_OT_subdivision_schemes_compare.bl_idname, icon='MOD_SUBSURF')
+    op.scheme, op.levels, op.modifier = settings.scheme, max(settings.levels, 1), mod.name
+    op.boundary, op.use_creases, op.uv_smooth = (settings.boundary, settings.use_creases,
+                                                 settings.uv_smooth)
+    op.use_limit_surface = settings.use_limit_surface
     viewport, _render = live.owned_results(mod)
     layout.label(text=f"Result: {len(viewport.data.polygons):,} faces "
                       f"(render: {_render_faces(obj, mod, settings)})")
@@ -109,6 +115,7 @@ def menu_object_subdivide(self, context):
     self.layout.separator()
     self.layout.operator(OBJECT_OT_subdivision_schemes_subdivide.bl_idname)
     self.layout.operator(OBJECT_OT_subdivision_schemes_subdivide_curve.bl_idname)
+    self.layout.operator("object.subdivision_schemes_write_report")   # operators/report.py
 
 
 def menu_edit_subdivide_selected(self, context):
@@ -116,9 +123,14 @@ def menu_edit_subdivide_selected(self, context):
     self.layout.operator(MESH_OT_subdivision_schemes_subdivide_selected.bl_idname)
 
 
+def menu_object_compare(self, context):
+    self.layout.operator(OBJECT_OT_subdivision_schemes_compare.bl_idname)
+
+
 def register() -> None:
     for cls in classes:
         bpy.utils.register_class(cls)
+    bpy.types.VIEW3D_MT_object_context_menu.append(menu_object_compare)
     bpy.types.VIEW3D_MT_object.append(menu_object_subdivide)
     bpy.types.VIEW3D_MT_edit_mesh_faces.append(menu_edit_subdivide_selected)
     if _MODIFIER_MENU is not None:
@@ -130,5 +142,6 @@ def unregister() -> None:
         _MODIFIER_MENU.remove(menu_modifier_add)
     bpy.types.VIEW3D_MT_edit_mesh_faces.remove(menu_edit_subdivide_selected)
     bpy.types.VIEW3D_MT_object.remove(menu_object_subdivide)
+    bpy.types.VIEW3D_MT_object_context_menu.remove(menu_object_compare)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

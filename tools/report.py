@@ -1,0 +1,119 @@
+"""Write the visual comparison report (every scheme against Catmull-Clark), headless.
+
+    .venv/bin/python tools/report.py [mesh.obj | file.blend [object]] [--schemes loop butterfly]
+        [--levels 2] [--out out/report] [--engine CYCLES|WORKBENCH] [--size 320] [--samples 16]
+
+Default input: samples/suzanne.obj. A .blend is opened and its object (default:
+the active object, else the first mesh object) is read with its creases. Writes
+index.html, report.md, report.json and compare_<scheme>.png into --out and
+prints the figures and the time per scheme. See operators/report.py.
+"""
+
+import argparse
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = "subdivision_schemes"
+
+
+def load_addon():
+    """The add-on from this checkout as the package ``subdivision_schemes``
+    (its operators use relative imports of ``..schemes``, so they cannot be
+    imported as a top-level ``operators`` package). Nothing is registered."""
+    if PACKAGE in sys.modules:
+        return sys.modules[PACKAGE]
+    spec = importlib.util.spec_from_file_location(
+        PACKAGE, ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[PACKAGE] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def read_cage(source, object_name=None):
+    """(PolyMesh, label) from an OBJ or from a mesh object in a .blend."""
+    load_addon()
+    from subdivision_schemes.schemes.obj_io import read_obj
+
+    source = Path(source)
+    if source.suffix.lower() == ".obj":
+        return read_obj(source), source.name
+    if source.suffix.lower() != ".blend":
+        raise SystemExit(f"error: {source}: expected a .obj or a .blend file")
+    import bpy
+    from subdivision_schemes.operators.mesh_io import mesh_to_polymesh
+
+    bpy.ops.wm.open_mainfile(filepath=str(source))
+    if object_name:
+        obj = bpy.data.objects.get(object_name)
+        if obj is None or obj.type != 'MESH':
+            raise SystemExit(f"error: {source}: no mesh object named {object_name!r}")
+    else:
+        active = bpy.context.view_layer.objects.active if bpy.context.view_layer else None
+        meshes = [o for o in bpy.data.objects if o.type == 'MESH']
+        obj = active if active is not None and active.type == 'MESH' else (
+            meshes[0] if meshes else None)
+        if obj is None:
+            raise SystemExit(f"error: {source}: no mesh object")
+    return mesh_to_polymesh(obj.data, uv=False, attributes=False), f"{source.name}:{obj.name}"
+
+
+def run(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES", size=320,
+        samples=16, source="", quiet=False, **options):
+    """Write the report and print a table; returns operators.report.Report."""
+    load_addon()
+    import bpy  # noqa: F401  (the add-on's operators need it)
+    from subdivision_schemes.operators.report import fmt, write_report
+
+    start = time.perf_counter()
+    report = write_report(cage, out_dir, scheme_names=scheme_names, levels=levels,
+                          engine=engine, size=size, samples=samples, source=source, **options)
+    if quiet:
+        return report
+    print(f"\nreport: {source}, {cage.n_vertices} vertices, {cage.n_faces} faces, level "
+          f"{levels}, {engine.title()} {size}x{size} per panel")
+    print(f"{'scheme':<21}{'faces':>8}{'hausdorff':>11}{'mean':>11}{'area chg':>10}"
+          f"{'compare s':>11}{'render s':>10}{'total s':>9}")
+    for name, c in report.comparisons.items():
+        t = report.times[name]
+        print(f"{name:<21}{c.counts['scheme'][1]:>8}{fmt(c.distance['hausdorff']):>11}"
+              f"{fmt(c.distance['mean']):>11}{fmt(c.area['scheme_change']):>10}"
+              f"{t['compare']:>11.2f}{t['render']:>10.2f}{t['total']:>9.2f}")
+    for name, message in report.errors.items():
+        print(f"{name:<21}refused: {message}")
+    index = report.out_dir / "index.html"
+    shown = index.relative_to(ROOT) if index.is_relative_to(ROOT) else index
+    print(f"shared renders (cage, Catmull-Clark) {report.times['shared_render']:.2f} s, "
+          f"page {report.times['page']:.2f} s, report {report.times['total']:.1f} s "
+          f"(with Blender's start {time.perf_counter() - start:.1f} s): {shown}")
+    return report
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("source", nargs="?", default=str(ROOT / "samples" / "suzanne.obj"),
+                        help="an .obj, or a .blend (then optionally an object name)")
+    parser.add_argument("object", nargs="?", help="object in the .blend")
+    parser.add_argument("--schemes", nargs="+", metavar="SCHEME",
+                        help="schemes to compare (default: all)")
+    parser.add_argument("--levels", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "report")
+    parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
+    parser.add_argument("--size", type=int, default=320, help="pixels per panel (square)")
+    parser.add_argument("--samples", type=int, default=16, help="Cycles samples")
+    args = parser.parse_args(argv)
+    cage, label = read_cage(args.source, args.object)
+    from subdivision_schemes.schemes import SubdivisionError
+
+    try:
+        run(cage, args.out.resolve(), scheme_names=args.schemes, levels=args.levels,
+            engine=args.engine, size=args.size, samples=args.samples, source=label)
+    except (ValueError, SubdivisionError) as err:
+        raise SystemExit(f"error: {err}") from None
+
+
+if __name__ == "__main__":
+    main()
