@@ -10,27 +10,13 @@ prints the figures and the time per scheme. See operators/report.py.
 """
 
 import argparse
-import importlib.util
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGE = "subdivision_schemes"
-
-
-def load_addon():
-    """The add-on from this checkout as the package ``subdivision_schemes``
-    (its operators use relative imports of ``..schemes``, so they cannot be
-    imported as a top-level ``operators`` package). Nothing is registered."""
-    if PACKAGE in sys.modules:
-        return sys.modules[PACKAGE]
-    spec = importlib.util.spec_from_file_location(
-        PACKAGE, ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[PACKAGE] = module
-    spec.loader.exec_module(module)
-    return module
+sys.path.insert(0, str(ROOT / "tools"))
+from addon_package import PACKAGE, load_addon  # noqa: E402,F401
 
 
 def read_cage(source, object_name=None):
