@@ -77,11 +77,10 @@ import math
 
 import numpy as np
 
-from . import sharpness as sh
 from .butterfly import SHARP, four_point_entries
-from .errors import OptionError, TopologyError
+from .errors import OptionError
 from .mesh import INDEX, take_or_zero
-from .registry import QuadSplitScheme, check_tension
+from .registry import QuadSplitScheme, check_face_size, check_tension
 from .splits import quad_split
 from .stencil import LevelStencil, Stencil
 
@@ -108,25 +107,11 @@ class KobbeltScheme(QuadSplitScheme):
         return mesh
 
     def check_input(self, mesh, topology, options):
-        sizes = topology.face_sizes
-        if len(sizes) and (sizes != 4).any():
-            f = int(np.flatnonzero(sizes != 4)[0])
-            raise TopologyError(f"face {f} has {sizes[f]} corners; {self.name} needs "
-                                f"quads (use quadrangulate=True)")
+        check_face_size(topology, 4, f"{self.name} needs quads (use quadrangulate=True)")
 
     def refine_level(self, topology, edge_s, vertex_s, options):
         """One step on any topology from effective sharpness (also for UVs, fvar.py)."""
         return refine_level(topology, edge_s, vertex_s, options["tension"])
-
-    def refine(self, level, boundary, options):
-        """One step; the child sharpness decays as in ``QuadSplitScheme.refine``."""
-        edge_s, vertex_s = self.level_sharpness(level, boundary)
-        split, step = self.refine_level(level.topology, edge_s, vertex_s, options)
-        child = level.child(split.topology,
-                            split.inherit_edge_values(sh.decrement(level.edge_s)),
-                            split.inherit_point_values(sh.decrement(level.vertex_s)),
-                            split)
-        return child, step, split.corner_stencil
 
     def limit(self, level, boundary, options):
         """Identity: the scheme interpolates, so its vertices are already on the

@@ -49,6 +49,14 @@ class Scheme:
         return Level(topology, edge_s, vertex_s, metadata={"scheme": self.name})
 
 
+def check_face_size(topology, size, need):
+    """TopologyError naming the first face that does not have ``size`` corners."""
+    sizes = topology.face_sizes
+    if len(sizes) and (sizes != size).any():
+        f = int(np.flatnonzero(sizes != size)[0])
+        raise TopologyError(f"face {f} has {sizes[f]} corners; {need}")
+
+
 class QuadSplitScheme(Scheme):
     """Schemes on Catmull-Clark's split: m-gons become m quads per level."""
     face_varying = True
@@ -124,11 +132,7 @@ class TriangleScheme(Scheme):
         return mesh
 
     def check_input(self, mesh, topology, options):
-        sizes = topology.face_sizes
-        if len(sizes) and (sizes != 3).any():
-            f = int(np.flatnonzero(sizes != 3)[0])
-            raise TopologyError(f"face {f} has {sizes[f]} corners; {self.name} needs "
-                                f"triangles (use triangulate=True)")
+        check_face_size(topology, 3, f"{self.name} needs triangles (use triangulate=True)")
 
     def level_sharpness(self, level, boundary):
         return sh.effective_sharpness(level.topology, level.edge_s, level.vertex_s,
