@@ -24,7 +24,9 @@ How a run goes:
 - **Outputs** go to ``OUT/<relative path>`` with the chosen format's suffix,
   written atomically by ``process_file``; existing outputs are refused unless
   ``--overwrite``; an output that would replace an input is refused unless
-  ``--overwrite-inputs``. Each asset gets ``OUT/<relative path>.json``; the
+  ``--overwrite-inputs``; two inputs that would write one output (car.obj and
+  car.ply with ``--format glb``): the first keeps it, the others fail. Each
+  asset gets ``OUT/<relative input path>.json``; the
   run gets ``OUT/batch-summary[-shard-i-of-n].json``.
 - **Exit code**: 0 when every asset succeeded (or there was none), 1 when any
   failed (the others are still processed), 2 for a bad command line.
@@ -178,8 +180,10 @@ def output_path(out_dir, relative, fmt):
     return Path(out_dir) / relative.with_suffix("." + (fmt or _format_of(relative)))
 
 
-def summary_path(destination):
-    return destination.with_name(destination.name + ".json")
+def summary_path(out_dir, relative):
+    """Each asset's summary is named after its input (inputs are unique;
+    outputs of different formats might not be): OUT/<relative input>.json."""
+    return Path(out_dir) / (relative + ".json")
 
 
 # ================================================================= the run
@@ -201,7 +205,8 @@ def run(argv=None):
     for source, relative in assets:
         destination = output_path(args.out, relative, args.format)
         tasks.append({"source": str(source), "relative": relative,
-                      "destination": str(destination)})
+                      "destination": str(destination),
+                      "summary": str(summary_path(args.out, relative))})
     report = Reporter(len(tasks), quiet=args.quiet)
     if args.dry_run:
         for task in tasks:
@@ -211,11 +216,12 @@ def run(argv=None):
     Path(args.out).mkdir(parents=True, exist_ok=True)
     results = {}
     pending = []
+    claimed = {}                      # output path -> the first asset that writes it
     for task in tasks:
-        refusal = _refusal(task, args)
+        refusal = _refusal(task, args) or _collision(task, claimed)
         if refusal:
             results[task["relative"]] = _failed(task, refusal)
-            write_json(summary_path(Path(task["destination"])), results[task["relative"]])
+            write_json(task["summary"], results[task["relative"]])
             report.done(results[task["relative"]])
         else:
             pending.append(task)
@@ -246,6 +252,17 @@ def _refusal(task, args):
                 f"use another --out or --overwrite-inputs")
     if destination.exists() and not (args.overwrite or args.overwrite_inputs):
         return f"{destination}: exists; use --overwrite to replace it"
+    return None
+
+
+def _collision(task, claimed):
+    """Two inputs that would write the same output (car.obj and car.ply with
+    --format glb): the first in order keeps it, the others fail."""
+    key = os.path.normcase(os.path.abspath(task["destination"]))
+    first = claimed.setdefault(key, task["relative"])
+    if first != task["relative"]:
+        return (f"{task['destination']}: {first} writes this output too; "
+                f"put them in separate folders or keep their formats")
     return None
 
 
@@ -330,11 +347,15 @@ class Worker:
         if self.remaining:
             # The worker died (crash, kill) or stopped on the first remaining task.
             task = self.remaining.pop(0)
-            reason = (f"timed out after {self.args.timeout:g} s" if timed_out else
-                      f"Blender stopped while processing it (exit code {code})"
-                      f"{self._log_tail()}")
+            if timed_out:
+                reason = f"timed out after {self.args.timeout:g} s"
+            elif code != 0:
+                reason = f"Blender stopped while processing it (exit code {code})"
+            else:
+                reason = "the worker ended without writing its summary"
+            reason += "" if timed_out else self._log_tail()
             summary = _failed(task, f"{task['source']}: {reason}")
-            write_json(summary_path(Path(task["destination"])), summary)
+            write_json(task["summary"], summary)
             done.append(summary)
         self._cleanup()
         self._start()                     # the rest, in a new worker
@@ -344,7 +365,7 @@ class Worker:
         done = []
         while self.remaining:
             task = self.remaining[0]
-            summary = read_json(summary_path(Path(task["destination"])))
+            summary = read_json(task["summary"])
             if summary is None or summary.get("relative") != task["relative"] \
                     or summary.get("run") != str(self.plan):
                 break
@@ -384,7 +405,7 @@ def worker_main(plan_path):
             summary = _failed(task, f"{source}: {type(err).__name__}: {err}")
         summary["relative"] = task["relative"]
         summary["run"] = str(plan_path)
-        write_json(summary_path(destination), summary)
+        write_json(task["summary"], summary)
     return EXIT_OK
 
 

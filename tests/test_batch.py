@@ -92,7 +92,7 @@ def test_arguments_after_double_dash_under_blender():
 def test_output_paths_keep_the_tree_and_take_the_format(tmp_path):
     assert batch.output_path(tmp_path, "a/b/car.obj", "glb") == tmp_path / "a/b/car.glb"
     assert batch.output_path(tmp_path, "a/car.ply", None) == tmp_path / "a/car.ply"
-    assert batch.summary_path(tmp_path / "a/car.glb") == tmp_path / "a/car.glb.json"
+    assert batch.summary_path(tmp_path, "a/car.obj") == tmp_path / "a/car.obj.json"
 
 
 # ----------------------------------------------- workers, with a stand-in
@@ -113,9 +113,9 @@ STAND_IN = textwrap.dedent('''
         summary = {"relative": task["relative"], "run": plan_path, "input": task["source"],
                    "output": str(dst), "format": "obj", "status": "ok", "error": None,
                    "warnings": [], "seconds": 0.0, "objects": []}
-        tmp = dst.with_name(dst.name + ".json.tmp")
+        tmp = Path(task["summary"] + ".tmp")
         tmp.write_text(json.dumps(summary))
-        os.replace(tmp, dst.with_name(dst.name + ".json"))
+        os.replace(tmp, task["summary"])
 ''')
 
 
@@ -183,6 +183,17 @@ def test_shards_of_a_run_together_process_everything_once(tmp_path, stand_in):
         summary = json.loads((out / f"batch-summary-shard-{index}-of-3.json").read_text())
         seen += [Path(f["input"]).relative_to(assets).as_posix() for f in summary["files"]]
     assert sorted(seen) == sorted(names)
+
+
+def test_colliding_outputs_fail_all_but_the_first(tmp_path, stand_in):
+    assets = make_tree(tmp_path / "in", ["car.obj", "car.ply", "car.stl"])
+    out = tmp_path / "out"
+    assert batch.run([str(assets), "--out", str(out), "--format", "obj"]) == batch.EXIT_FAILED
+    summary = json.loads((out / "batch-summary.json").read_text())
+    assert [f["status"] for f in summary["files"]] == ["ok", "failed", "failed"]
+    assert (out / "car.obj").read_text() == "subdivided car.obj"
+    for name, status in (("car.obj", "ok"), ("car.ply", "failed"), ("car.stl", "failed")):
+        assert json.loads((out / f"{name}.json").read_text())["status"] == status
 
 
 def test_a_missing_input_fails_with_its_name(tmp_path, stand_in):

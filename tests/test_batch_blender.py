@@ -114,10 +114,27 @@ def test_two_shards_cover_every_asset_once(library, tmp_path):
 
 def test_results_are_identical_across_runs_and_jobs(library, tmp_path):
     first, second = tmp_path / "first", tmp_path / "second"
-    run_batch(library / "good", first, "--format", "obj")
-    run_batch(library / "good", second, "--format", "obj", "--jobs", "2")
-    assert digests(first) == digests(second)
-    assert len(digests(first)) >= 4        # four .obj (+ .mtl files)
+    assert run_batch(library / "good", first) == batch.EXIT_OK
+    assert run_batch(library / "good", second, "--jobs", "2") == batch.EXIT_OK
+    # .blend files hold memory addresses, so their bytes differ between runs
+    # (their mesh data does not: tests/test_batch_io_blender.py)
+    same_bytes = {k: v for k, v in digests(first).items() if not k.endswith(".blend")}
+    assert same_bytes == {k: v for k, v in digests(second).items()
+                          if not k.endswith(".blend")}
+    assert {"suzanne.obj", "suzanne.ply", "nested/suzanne.glb"} <= set(same_bytes)
+
+
+def test_two_inputs_with_one_output_fail_clearly(library, tmp_path):
+    """suzanne.obj, .ply and .blend all become suzanne.obj with --format obj:
+    the first in order writes it, the others fail and say why."""
+    out = tmp_path / "out"
+    assert run_batch(library / "good", out, "--format", "obj") == batch.EXIT_FAILED
+    summary = json.loads((out / "batch-summary.json").read_text())
+    status = {Path(f["input"]).name: (f["status"], f["error"]) for f in summary["files"]}
+    assert status["suzanne.blend"][0] == "ok"            # "suzanne.blend" sorts first
+    for name in ("suzanne.obj", "suzanne.ply"):
+        assert status[name][0] == "failed" and "writes this output too" in status[name][1]
+    assert status["suzanne.glb"][0] == "ok"              # nested/: its own output
 
 
 def test_inputs_are_untouched(library, tmp_path):
