@@ -69,11 +69,11 @@ VERSION_INFO := 'import sys, bpy, numpy; print("Python", sys.version.split()[0],
 
 test-bpy42: $(VENV42)/.installed
 	$(VENV42)/bin/python -c $(VERSION_INFO)
-	$(VENV42)/bin/python -m pytest -q tests
+	$(VENV42)/bin/python -m pytest -q -m "not slow" tests
 
 test-bpy53: $(VENV53)/.installed
 	$(VENV53)/bin/python -c $(VERSION_INFO)
-	$(VENV53)/bin/python -m pytest -q tests
+	$(VENV53)/bin/python -m pytest -q -m "not slow" tests
 
 clean:
 	rm -rf dist build .pytest_cache tests/.pytest_cache

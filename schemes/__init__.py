@@ -18,8 +18,13 @@ from .topology import Topology
 from .curves import subdivide_curve, CURVE_SCHEMES
 from .predict import predict_faces
 from . import metrics
+from .evaluate import LimitEvaluator, LimitSample, limit_evaluate
 from . import registry as _registry  # registers the schemes
+from .region import Region, split_region
+from .ray import RayHit, RayIntersector, intersect_ray
 from .refine import scheme_names as _scheme_names
+from .bounds import control_bounds, expansion, lebesgue_constant, limit_bounds
+from .adaptive import adaptive_subdivide
 
 SCHEMES = _scheme_names()
 
@@ -27,4 +32,7 @@ __all__ = ["PolyMesh", "subdivide", "Refiner", "SCHEMES", "Stencil", "LevelStenc
            "compose_levels", "Topology", "get_face_budget", "set_face_budget",
            "SubdivisionError", "TopologyError", "GeometryError", "BudgetError",
            "OptionError", "subdivide_curve", "CURVE_SCHEMES", "UV_SMOOTH_MODES", "predict_faces",
-           "metrics"]
+           "metrics", "LimitEvaluator", "LimitSample", "limit_evaluate",
+           "Region", "split_region", "RayHit", "RayIntersector", "intersect_ray",
+           "lebesgue_constant", "expansion", "control_bounds", "limit_bounds",
+           "adaptive_subdivide"]

@@ -58,6 +58,9 @@ _installed_module = None
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "blender: needs the bpy module (select with -m blender)")
+    config.addinivalue_line(
+        "markers", "slow: numerical checks against deep subdivisions (tens of seconds); "
+                   "`make test` runs them, the compatibility legs skip them")
 
 
 def pytest_collection_modifyitems(config, items):

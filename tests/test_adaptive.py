@@ -1,0 +1,293 @@
+"""Adaptive refinement / continuous level of detail (schemes/adaptive.py), no bpy.
+
+Crack-free means: a closed input gives a closed 2-manifold (every edge has two
+faces: no T-junctions, no holes), the same Euler characteristic, no duplicated
+vertices, with mixed levels present; every vertex lies on the limit surface
+(it is one of the uniform ``subdivide(..., max_level, limit=True)`` vertices,
+since all parameters are dyadic); uniform targets give exactly the uniform
+limit vertex set; near faces are refined more than far ones.
+
+The evaluator is ``schemes.evaluate.LimitEvaluator`` when it exists, else the
+stand-in ``DyadicLimitEvaluator`` below (a ``Refiner(..., limit=True)`` at a
+fixed depth, read at dyadic parameters).
+"""
+
+import types
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import schemes
+from schemes.adaptive import (AdaptiveTessellator, DyadicLimit, adaptive_subdivide,
+                              camera_pixel_size)
+from schemes.mesh import INDEX
+from schemes.triangulate import triangulate
+from meshes import cube, open_grid, suzanne, torus_grid
+
+try:
+    from schemes.evaluate import LimitEvaluator
+except ImportError:      # evaluate.py not there yet
+    LimitEvaluator = None
+
+
+# ================================================================ stand-in
+class DyadicLimitEvaluator(DyadicLimit):
+    """LimitEvaluator's interface, exact at parameters k / 2^depth only (the
+    stand-in used while schemes/evaluate.py did not exist)."""
+
+    def __init__(self, mesh, scheme, depth=6, **options):
+        k = 4 if scheme == "catmull_clark" else 3
+        if k == 4 and not (mesh.face_sizes == 4).all():
+            refiner = schemes.Refiner(mesh, scheme, 1, **options)
+            patch_mesh = refiner.result()
+            self.base_face = refiner.level.origin("face")
+        else:
+            patch_mesh = triangulate(mesh) if k == 3 else mesh
+            self.base_face = (np.arange(mesh.n_faces) if patch_mesh is mesh else
+                              np.repeat(np.arange(mesh.n_faces), mesh.face_sizes - 2))
+        super().__init__(patch_mesh, scheme, depth, **options)
+
+
+def evaluator_for(mesh, scheme, depth=6, **options):
+    if LimitEvaluator is not None:
+        return LimitEvaluator(mesh, scheme, **options)
+    return DyadicLimitEvaluator(mesh, scheme, depth, **options)
+
+
+# ================================================================= helpers
+def look_at(eye, target, up=(0, 0, 1)):
+    """World-to-camera matrix (camera looks down -Z)."""
+    eye, target, up = (np.asarray(x, float) for x in (eye, target, up))
+    back = eye - target
+    back /= np.linalg.norm(back)
+    right = np.cross(up, back)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(back, right)
+    rot = np.stack([right, true_up, back])
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = rot, -rot @ eye
+    return m
+
+
+def camera(eye, target=(0, 0, 0), resolution=(320, 240), lens=50.0):
+    return {"matrix": look_at(eye, target), "resolution": resolution, "lens": lens}
+
+
+def edge_face_counts(pm):
+    return np.bincount(pm.corner_edges, minlength=pm.n_edges)
+
+
+def euler(pm):
+    return pm.n_vertices - pm.n_edges + pm.n_faces
+
+
+def assert_crack_free(result, source):
+    """Closed input: every edge has two faces. Open input (Suzanne's eyes):
+    edges with one face only lie on the input's boundary, i.e. their vertices
+    are the boundary vertices of a uniform limit mesh (checked by the caller
+    through ``boundary_on``)."""
+    counts = edge_face_counts(result)
+    source_counts = edge_face_counts(source)
+    if (source_counts == 2).all():
+        assert (counts == 2).all(), f"{(counts != 2).sum()} edges without two faces"
+    else:
+        assert counts.max() == 2 and counts.min() >= 1
+        uniform = schemes.subdivide(source, result.metadata["scheme"],
+                                    int(result.metadata["adaptive_levels"][1]), limit=True)
+        ours = np.unique(result.edges[counts == 1])
+        theirs = np.unique(uniform.edges[edge_face_counts(uniform) == 1])
+        distance, _ = cKDTree(uniform.positions[theirs]).query(result.positions[ours])
+        assert distance.max() < 1e-9, "an inner edge lost a face (a crack)"
+    assert euler(result) == euler(source)
+    distance, _ = cKDTree(result.positions).query(result.positions, k=2)
+    assert distance[:, 1].min() > 1e-9, "duplicated vertices"
+    # consistent orientation: each edge is used once in each direction
+    nxt = np.roll(np.arange(result.n_corners), -1)
+    starts = result.face_offsets[:-1]
+    ends = result.face_offsets[1:] - 1
+    nxt[ends] = starts
+    a, b = result.corner_verts, result.corner_verts[nxt]
+    directed = a * result.n_vertices + b
+    assert len(np.unique(directed)) == len(directed)
+
+
+def assert_on_uniform_limit(result, mesh, scheme, level, tol=1e-9):
+    uniform = schemes.subdivide(mesh, scheme, level, limit=True)
+    distance, _ = cKDTree(uniform.positions).query(result.positions)
+    assert distance.max() < tol, distance.max()
+    return uniform
+
+
+SCHEME_MESHES = [("catmull_clark", cube), ("catmull_clark", suzanne),
+                 ("loop", lambda: triangulate(cube())), ("loop", lambda: triangulate(torus_grid()))]
+
+
+# =================================================================== tests
+@pytest.mark.parametrize("scheme,make", SCHEME_MESHES)
+@pytest.mark.parametrize("level", [1, 2, 3])
+def test_uniform_targets_give_the_uniform_limit_vertices(scheme, make, level):
+    mesh = make()
+    ev = evaluator_for(mesh, scheme, depth=3)
+    for kwargs in ({}, {"flatness": 0.0}):
+        result = adaptive_subdivide(mesh, scheme, max_level=level, evaluator=ev, **kwargs)
+        uniform = schemes.subdivide(mesh, scheme, level, limit=True)
+        assert result.n_vertices == uniform.n_vertices
+        assert result.n_faces == uniform.n_faces
+        distance, _ = cKDTree(uniform.positions).query(result.positions)
+        assert distance.max() < 1e-9
+        assert_crack_free(result, mesh)
+
+
+LOD_MESHES = [("catmull_clark", suzanne), ("catmull_clark", lambda: torus_grid(24, 12)),
+              ("loop", lambda: triangulate(torus_grid(24, 12))),
+              ("loop", lambda: triangulate(suzanne()))]
+
+
+@pytest.mark.parametrize("scheme,make", LOD_MESHES)
+def test_camera_gives_mixed_levels_without_cracks(scheme, make):
+    mesh = make()
+    ev = evaluator_for(mesh, scheme, depth=5)
+    cam = camera((2.2, 0.3, 1.2), (0.6, 0.0, 0.0))
+    tess = AdaptiveTessellator(mesh, scheme, evaluator=ev)
+    levels = tess.patch_levels(max_level=5, camera=cam, pixel_tolerance=4.0)
+    assert len(np.unique(levels)) >= 3, np.unique(levels)
+    result = tess.tessellate(levels)
+    assert_crack_free(result, mesh)
+    assert_on_uniform_limit(result, mesh, scheme, 5)
+    assert set(np.unique(result.face_attributes["adaptive_level"])) == set(np.unique(levels))
+
+
+@pytest.mark.parametrize("scheme,make", SCHEME_MESHES[:3:2])
+def test_unbalanced_jumps_are_still_crack_free(scheme, make):
+    mesh = make()
+    ev = evaluator_for(mesh, scheme, depth=4)
+    tess = AdaptiveTessellator(mesh, scheme, evaluator=ev)
+    rng = np.random.default_rng(1)
+    levels = rng.integers(tess.patch_level, 5, tess.n_patches)
+    result = tess.tessellate(levels)
+    assert_crack_free(result, mesh)
+    assert_on_uniform_limit(result, mesh, scheme, 4)
+    assert result.face_sizes.max() > tess.k        # transition n-gons
+    balanced = tess.balanced(levels)
+    assert (balanced >= levels).all()
+    # neighbours differ by at most one after balancing
+    edge_faces = [[] for _ in range(tess.patch.n_edges)]
+    for f, edges in enumerate(tess.ce):
+        for e in edges:
+            edge_faces[e].append(balanced[f])
+    assert max(max(x) - min(x) for x in edge_faces) <= 1
+
+
+def test_near_faces_are_refined_more_than_far_ones():
+    mesh = torus_grid(24, 12)
+    ev = evaluator_for(mesh, "catmull_clark", depth=5)
+    tess = AdaptiveTessellator(mesh, "catmull_clark", evaluator=ev)
+    eye = np.array([3.0, 0.0, 0.8])
+    cam = camera(eye, (1.0, 0.0, 0.0))
+    levels = tess.patch_levels(max_level=5, camera=cam, pixel_tolerance=16.0,
+                               balance=False)
+    centres = mesh.positions[mesh.corner_verts.reshape(-1, 4)].mean(axis=1)
+    distance = np.linalg.norm(centres - eye, axis=1)
+    near, far = distance < np.quantile(distance, 0.2), distance > np.quantile(distance, 0.8)
+    assert levels[near].mean() > levels[far].mean() + 0.5
+    # moving the camera away lowers the face count; closer raises it
+    counts = [adaptive_subdivide(mesh, "catmull_clark", max_level=5, evaluator=ev,
+                                 camera=camera(eye * s, (0, 0, 0)), pixel_tolerance=2.0).n_faces
+              for s in (0.8, 1.5, 4.0)]
+    assert counts[0] > counts[1] > counts[2], counts
+
+
+def test_flatness_refines_curved_patches_only():
+    # a planar grid stays at the lowest level, however fine the tolerance
+    flat = open_grid(6, 5, bump=0.0)
+    ev = evaluator_for(flat, "catmull_clark", depth=4)
+    levels = AdaptiveTessellator(flat, "catmull_clark", evaluator=ev).patch_levels(
+        max_level=4, flatness=1e-6)
+    assert (levels == 0).all()
+    mesh = suzanne()
+    ev = evaluator_for(mesh, "catmull_clark", depth=5)
+    tess = AdaptiveTessellator(mesh, "catmull_clark", evaluator=ev)
+    counts = []
+    for tol in (1e-2, 1e-3, 1e-4):
+        levels = tess.patch_levels(max_level=5, flatness=tol)
+        counts.append(tess.predict_faces(levels))
+        result = tess.tessellate(levels)
+        assert result.n_faces == counts[-1]
+        assert_crack_free(result, mesh)
+    assert counts[0] < counts[1] < counts[2]
+    assert len(np.unique(tess.patch_levels(max_level=5, flatness=1e-3))) >= 2
+
+
+def test_flatness_and_camera_take_the_smaller_level():
+    mesh = suzanne()
+    ev = evaluator_for(mesh, "catmull_clark", depth=4)
+    tess = AdaptiveTessellator(mesh, "catmull_clark", evaluator=ev)
+    cam = camera((0, -3, 0.5))
+    a = tess.patch_levels(max_level=4, camera=cam, balance=False)
+    b = tess.patch_levels(max_level=4, flatness=1e-3, balance=False)
+    both = tess.patch_levels(max_level=4, camera=cam, flatness=1e-3, balance=False)
+    assert np.array_equal(both, np.minimum(a, b))
+
+
+def test_corners_of_patches_equal_the_uniform_limit():
+    mesh = suzanne()
+    ev = evaluator_for(mesh, "catmull_clark", depth=3)
+    result = adaptive_subdivide(mesh, "catmull_clark", max_level=3, evaluator=ev,
+                                camera=camera((0, -4, 0)), pixel_tolerance=8.0)
+    level1 = schemes.subdivide(mesh, "catmull_clark", 1, limit=True)
+    distance, _ = cKDTree(result.positions).query(level1.positions)
+    assert distance.max() < 1e-9          # every level-1 vertex is present, on the limit
+
+
+def test_camera_size_behind_and_offscreen():
+    pts = np.array([[[0, 0, -10], [1, 0, -10], [1, 1, -10], [0, 1, -10]]], float)
+    cam = {"matrix": np.eye(4), "resolution": (100, 100), "focal_px": 100.0}
+    size = camera_pixel_size(pts, 4, cam)
+    assert np.isclose(size[0], np.sqrt(2) * 10)
+    farther = camera_pixel_size(pts * [1, 1, 2], 4, cam)
+    assert np.isclose(farther[0], size[0] / 2)
+    offscreen = camera_pixel_size(pts + [100, 0, 0], 4, {**cam, "offscreen_scale": 0.5})
+    assert offscreen[0] < size[0]
+    behind = camera_pixel_size(pts * [1, 1, -1], 4, cam)     # crossing/behind: finite
+    assert np.isfinite(behind).all()
+    ortho = camera_pixel_size(pts, 4, {**cam, "type": "ORTHO", "ortho_scale": 10.0})
+    assert np.isclose(ortho[0], np.sqrt(2) * 10)
+    by_position = camera_pixel_size(pts, 4, {"position": (0, 0, 0), "resolution": (100, 100),
+                                             "focal_px": 100.0})
+    assert np.isclose(by_position[0], np.sqrt(2) * 10)
+
+
+def test_face_attributes_follow_the_base_face():
+    mesh = cube()
+    mesh.face_attributes["material_index"] = np.arange(6, dtype=np.int32)
+    ev = evaluator_for(mesh, "catmull_clark", depth=3)
+    result = adaptive_subdivide(mesh, "catmull_clark", max_level=2, evaluator=ev)
+    assert np.array_equal(np.bincount(result.face_attributes["material_index"]),
+                          [16] * 6)
+
+
+def test_refusals():
+    mesh = cube()
+    with pytest.raises(schemes.OptionError):
+        adaptive_subdivide(mesh, "butterfly")
+    ev = evaluator_for(mesh, "catmull_clark", depth=3)
+    with pytest.raises(schemes.BudgetError):
+        adaptive_subdivide(mesh, "catmull_clark", max_level=3, evaluator=ev, max_faces=100)
+    with pytest.raises(schemes.OptionError):
+        adaptive_subdivide(mesh, "catmull_clark", max_level=-1, evaluator=ev)
+    with pytest.raises(schemes.OptionError):
+        adaptive_subdivide(mesh, "catmull_clark", evaluator=ev, camera=camera((0, -4, 0)),
+                           pixel_tolerance=0)
+    ev = evaluator_for(suzanne(), "catmull_clark", depth=2)
+    with pytest.raises(schemes.OptionError):        # Suzanne's patches are level 1
+        adaptive_subdivide(suzanne(), "catmull_clark", max_level=0, evaluator=ev)
+
+
+@pytest.mark.skipif(LimitEvaluator is None, reason="schemes/evaluate.py not there yet")
+def test_real_evaluator_is_the_default():
+    mesh = suzanne()
+    result = adaptive_subdivide(mesh, "catmull_clark", max_level=3,
+                                camera=camera((0, -4, 0)), pixel_tolerance=4.0)
+    assert_crack_free(result, mesh)
+    assert_on_uniform_limit(result, mesh, "catmull_clark", 3, tol=1e-6)

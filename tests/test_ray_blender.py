@@ -1,0 +1,168 @@
+"""Ray intersection by recursive splitting (issue 8, part 4) against a mathutils
+BVH ray cast on a deep uniform subdivision.
+
+Accuracy that is asserted, derived: our hit lies within ``tolerance`` of the
+limit surface along the flat piece's normal (schemes/ray.py); the deep mesh
+lies within its chordal error ``chord`` of the limit surface (estimated per
+mesh below as max over edges of edge length x dihedral angle / 4, twice the
+sagitta of an arc), so our hit point is within ``tolerance + chord`` of the
+deep mesh, and the two distances along the ray differ by at most
+``(tolerance + chord) / |cos|`` of the angle between ray and normal.  Rays that
+come within that distance of a silhouette (an origin shifted by it flips the
+BVH's hit/miss) are "grazing": hit/miss may differ for them; they are counted
+and bounded (at most 3 %).
+"""
+
+import numpy as np
+import pytest
+
+import meshes
+import schemes
+from schemes.ray import RayIntersector, intersect_ray
+
+pytestmark = pytest.mark.blender
+
+bpy = pytest.importorskip("bpy")
+import mathutils  # noqa: E402
+from mathutils.bvhtree import BVHTree  # noqa: E402
+
+LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True, "butterfly": False}
+# Suzanne's triangle schemes at 6 levels make 4M triangles (several GB as
+# mathutils lists); 5 levels keep the chordal error near the tolerance
+DEEP = {"suzanne": 5, "torus": 6}
+N_RAYS = 200
+_cache = {}
+
+
+def _mesh(name):
+    return meshes.suzanne() if name == "suzanne" else meshes.torus_grid()
+
+
+def _deep(name, scheme):
+    key = (name, scheme)
+    if key not in _cache:
+        mesh = _mesh(name)
+        deep = schemes.subdivide(mesh, scheme, DEEP[name], limit=LIMIT[scheme])
+        tree = BVHTree.FromPolygons(deep.positions.tolist(),
+                                    np.split(deep.corner_verts,
+                                             deep.face_offsets[1:-1]) if
+                                    not (deep.face_sizes == deep.face_sizes[0]).all()
+                                    else deep.corner_verts.reshape(
+                                        deep.n_faces, -1).tolist())
+        _cache[key] = mesh, deep, tree, chordal_error(deep)
+    return _cache[key]
+
+
+def chordal_error(mesh):
+    """Max over edges of length x dihedral angle / 4: the arc's sagitta is
+    length x angle / 8, with a factor 2 to spare."""
+    topology = schemes.Topology.of_mesh(mesh, check=False)
+    p, cv, off = mesh.positions, mesh.corner_verts, mesh.face_offsets
+    a, b, c = p[cv[off[:-1]]], p[cv[off[:-1] + 1]], p[cv[off[:-1] + 2]]
+    normals = np.cross(b - a, c - a)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    faces = topology.edge_faces
+    both = (faces >= 0).all(axis=1)
+    cos = np.einsum("ij,ij->i", normals[faces[both, 0]], normals[faces[both, 1]])
+    angle = np.arccos(np.clip(cos, -1, 1))
+    length = np.linalg.norm(p[mesh.edges[both, 0]] - p[mesh.edges[both, 1]], axis=1)
+    return float((length * angle).max() / 4)
+
+
+def _rays(mesh, n, seed):
+    """Origins outside the bounding sphere, aimed at random points of the box
+    (some miss), plus a few aimed away."""
+    rng = np.random.default_rng(seed)
+    lo, hi = mesh.positions.min(0), mesh.positions.max(0)
+    centre, radius = (lo + hi) / 2, np.linalg.norm(hi - lo)
+    out = []
+    for _ in range(n):
+        d = rng.normal(size=3)
+        origin = centre + 1.2 * radius * d / np.linalg.norm(d)
+        target = lo + (hi - lo) * rng.random(3)
+        out.append((origin, target - origin))
+    return out
+
+
+def _cast(tree, origin, direction):
+    unit = direction / np.linalg.norm(direction)
+    loc, normal, _, dist = tree.ray_cast(mathutils.Vector(origin), mathutils.Vector(unit))
+    return None if loc is None else (dist, np.array(normal))
+
+
+def _grazing(tree, origin, direction, eps):
+    unit = direction / np.linalg.norm(direction)
+    side = np.cross(unit, [1.0, 0.3, 0.1])
+    side /= np.linalg.norm(side)
+    other = np.cross(unit, side)
+    base = _cast(tree, origin, direction) is None
+    return any((_cast(tree, origin + s * eps * v, direction) is None) != base
+               for v in (side, other) for s in (-1, 1))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", list(LIMIT))
+@pytest.mark.parametrize("name", ["suzanne", "torus"])
+def test_agrees_with_deep_bvh(scheme, name):
+    mesh, deep, tree, chord = _deep(name, scheme)
+    caster = RayIntersector(mesh, scheme)
+    allowed = caster.tolerance + chord
+    disagree, grazing, hits, worst = 0, 0, 0, 0.0
+    for origin, direction in _rays(mesh, N_RAYS, seed=len(name) + len(scheme)):
+        ours = caster.intersect(origin, direction)
+        theirs = _cast(tree, origin, direction)
+        if (ours is None) != (theirs is None):
+            disagree += 1
+            assert _grazing(tree, origin, direction, 2 * allowed), (origin, direction)
+            grazing += 1
+            continue
+        if ours is None:
+            continue
+        hits += 1
+        # our point is within tolerance + chord of the deep surface ...
+        _, _, _, gap = tree.find_nearest(mathutils.Vector(ours.point))
+        assert gap <= allowed, (gap, allowed)
+        worst = max(worst, gap)
+        # ... and on the same (front) layer
+        unit = direction / np.linalg.norm(direction)
+        cos = abs(float(unit @ theirs[1]))
+        if cos > 0.05:
+            assert abs(ours.t - theirs[0]) <= allowed / cos + 1e-9, (ours.t, theirs[0])
+        assert 0 <= ours.face < mesh.n_faces
+        assert abs(np.linalg.norm(ours.normal) - 1) < 1e-9
+    assert hits > N_RAYS // 4 and hits < N_RAYS      # some hit, some miss
+    assert grazing <= 0.03 * N_RAYS
+    print(f"{scheme} {name}: {hits} hits, {grazing} grazing, worst gap {worst:.2e} "
+          f"<= {allowed:.2e} (tolerance {caster.tolerance:.2e} + chord {chord:.2e})")
+
+
+def test_front_layer_first_and_from_inside():
+    """A ray through the torus crosses four walls and returns the first; a ray
+    from inside the tube hits the tube; a ray pointing away returns None."""
+    torus = meshes.torus_grid()
+    caster = RayIntersector(torus, "catmull_clark")
+    _, _, tree, chord = _deep("torus", "catmull_clark")
+    hit = caster.intersect([-3.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    assert hit is not None
+    dist, _ = _cast(tree, np.array([-3.0, 0, 0]), np.array([1.0, 0, 0]))
+    assert abs(hit.t - dist) <= caster.tolerance + chord
+    assert hit.point[0] < -1.0                        # the outer wall at x < 0
+    assert hit.normal[0] < 0                          # facing the ray's origin
+    inside = caster.intersect([1.0, 0.0, 0.0], [0.0, 0.3, 1.0])
+    assert inside is not None and 0.15 < inside.t < 0.5
+    dist, _ = _cast(tree, np.array([1.0, 0, 0]), np.array([0.0, 0.3, 1.0]))
+    assert abs(inside.t - dist) <= 2 * (caster.tolerance + chord)
+    assert intersect_ray(torus, "catmull_clark", [-3.0, 0, 0], [-1.0, 0, 0]) is None
+    assert intersect_ray(torus, "catmull_clark", [0.0, 0, 0], [0.0, 0, 1.0]) is None
+
+
+def test_tolerance_and_errors():
+    cube = meshes.cube()
+    hit = intersect_ray(cube, "catmull_clark", [0.0, 0.0, 5.0], [0.0, 0.0, -1.0],
+                        tolerance=1e-6)
+    limit_top = schemes.subdivide(cube, "catmull_clark", 6, limit=True).positions[:, 2].max()
+    assert abs(hit.point[2] - limit_top) < 1e-5
+    with pytest.raises(schemes.OptionError):
+        intersect_ray(cube, "catmull_clark", [0, 0, 5], [0, 0, 0])
+    with pytest.raises(schemes.OptionError):
+        intersect_ray(cube, "catmull_clark", [0, 0, 5], [0, 0, -1], tolerance=0)
