@@ -13,11 +13,13 @@ def _classes():
     from .edit_subdivide import MESH_OT_subdivision_schemes_subdivide_selected
     from .compare import OBJECT_OT_subdivision_schemes_compare
     from .report import OBJECT_OT_subdivision_schemes_write_report
+    from .adaptive import OBJECT_OT_subdivision_schemes_adaptive
     return (OBJECT_OT_subdivision_schemes_subdivide,
             OBJECT_OT_subdivision_schemes_subdivide_curve,
             MESH_OT_subdivision_schemes_subdivide_selected,
             OBJECT_OT_subdivision_schemes_compare,
-            OBJECT_OT_subdivision_schemes_write_report)
+            OBJECT_OT_subdivision_schemes_write_report,
+            OBJECT_OT_subdivision_schemes_adaptive)
 
 
 def register() -> None:

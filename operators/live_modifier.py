@@ -108,6 +108,17 @@ class SubdivisionSchemesSettings(bpy.types.PropertyGroup):
                                     "face-varying smoothing)")
     use_limit_surface: _setting(BoolProperty, name="Use Limit Surface", default=False,
                                 description="Place vertices on the scheme's limit surface")
+    # Adaptive: the viewport result tessellated on the limit surface from the
+    # active camera (Catmull-Clark and Loop; operators/adaptive.py).
+    use_adaptive: _setting(BoolProperty, name="Adaptive (Camera)", default=False,
+                           description="Viewport: refine by projected size in the active "
+                                       "camera, on the limit surface, crack-free "
+                                       "(Catmull-Clark and Loop)")
+    adaptive_pixels: _setting(FloatProperty, name="Pixel Tolerance", default=8.0, min=0.1,
+                              soft_max=64.0,
+                              description="Largest projected size of a face, in pixels")
+    adaptive_max_level: _setting(IntProperty, name="Max Level", default=4, min=0,
+                                 max=MAX_LEVELS, description="Finest adaptive level")
     # Scheme options (see option_property).
     triangulate: _setting(BoolProperty, name="Triangulate", default=True,
                           description="Triangulate quads and n-gons first (triangle schemes)")
@@ -421,6 +432,8 @@ class _Entry:
         self.key = None         # settings the refiner was built with
         self.refiner = None
         self.error = None
+        self.tessellator = None  # adaptive: schemes.adaptive.AdaptiveTessellator
+        self.levels = None      # adaptive: the patch levels last written
 
 
 class _State:
@@ -431,6 +444,7 @@ class _State:
         self.busy = False
         self.rendering = False
         self.timing = {}        # last update's timings (seconds), for the panel and bench
+        self.camera_key = None  # adaptive: the camera state last seen by the handler
 
     def entry(self, name):
         return self.entries.setdefault(name, _Entry())
@@ -558,6 +572,75 @@ def _compute(target, settings, levels, cage_pm, cage_mesh):
     return "full"
 
 
+ADAPTIVE_SCHEMES = ("catmull_clark", "loop")
+
+
+def uses_adaptive(settings):
+    return settings.use_adaptive and settings.scheme in ADAPTIVE_SCHEMES
+
+
+def _adaptive_camera(cage):
+    """The camera dict for the cage in the active scene's camera (None: no
+    camera, the uniform viewport levels are used)."""
+    from .adaptive import camera_of
+    scene = bpy.context.scene
+    return camera_of(scene, cage) if scene is not None else None
+
+
+def _compute_adaptive(target, settings, cage_pm, cage_mesh, camera):
+    """The viewport result tessellated adaptively (schemes/adaptive.py). The
+    tessellator (limit evaluator) is kept while the cage is unchanged; a camera
+    move only re-chooses the patch levels and writes when they changed."""
+    from ..schemes.adaptive import AdaptiveTessellator
+    entry = _state.entry(target.name)
+    key = ("adaptive", settings.scheme, settings.use_creases, settings.boundary,
+           tuple(sorted(scheme_options(settings).items())))
+    same_cage = (entry.key == key and entry.cage is not None
+                 and np.array_equal(entry.cage.positions, cage_pm.positions)
+                 and _same_except_positions(entry.cage, cage_pm))
+    if not same_cage:
+        entry.key, entry.cage, entry.error, entry.refiner = key, cage_pm, None, None
+        entry.tessellator, entry.levels = None, None
+        try:
+            entry.tessellator = AdaptiveTessellator(
+                cage_pm, settings.scheme, boundary=settings.boundary,
+                use_creases=settings.use_creases, **scheme_options(settings))
+        except schemes.SubdivisionError as err:
+            entry.error = str(err)
+            _write_full(target, cage_pm, cage_mesh)
+            return "full"
+    elif entry.tessellator is None:
+        return "none"                 # refused cage: already showing it
+    tess = entry.tessellator
+    try:
+        max_level = max(settings.adaptive_max_level, tess.patch_level)
+        levels = tess.patch_levels(max_level=max_level, camera=camera,
+                                   pixel_tolerance=settings.adaptive_pixels)
+        if entry.levels is not None and np.array_equal(levels, entry.levels):
+            return "none"
+        result = tess.tessellate(levels)
+    except schemes.SubdivisionError as err:
+        entry.error, entry.levels = str(err), None
+        _write_full(target, cage_pm, cage_mesh)
+        return "full"
+    entry.levels, entry.error = levels, None
+    _write_full(target, result, cage_mesh)
+    return "full"
+
+
+def camera_fingerprint(scene):
+    """What an adaptive result depends on besides the cage: the active camera's
+    matrix, lens, sensor, type and clip start, and the render resolution."""
+    cam = scene.camera if scene is not None else None
+    if cam is None or cam.type != 'CAMERA':
+        return None
+    data, render = cam.data, scene.render
+    return (cam.name, tuple(round(x, 7) for row in cam.matrix_world for x in row),
+            data.type, data.lens, data.sensor_width, data.sensor_height, data.sensor_fit,
+            data.ortho_scale, data.clip_start, render.resolution_x, render.resolution_y,
+            render.resolution_percentage, render.pixel_aspect_x, render.pixel_aspect_y)
+
+
 def update(cage, mod, *, render=None, claimed=None):
     """Bring the carrier's result(s) up to date now. ``render=None``: the render
     result too in background mode, else only mark it stale. Returns the action
@@ -566,11 +649,16 @@ def update(cage, mod, *, render=None, claimed=None):
     with _state.quiet():
         settings = claim_results(cage, mod, set() if claimed is None else claimed)
         viewport, render_obj = settings.viewport_result, settings.render_result
-        same_levels = settings.render_levels == settings.levels
+        adaptive = uses_adaptive(settings)
+        same_levels = settings.render_levels == settings.levels and not adaptive
         _set_socket(mod, RENDER_SOCKET, viewport if same_levels else render_obj)
         cage_pm = read_cage(cage)
         read = time.perf_counter()
-        action = _compute(viewport, settings, settings.levels, cage_pm, cage.data)
+        camera = _adaptive_camera(cage) if adaptive else None
+        if camera is not None:
+            action = _compute_adaptive(viewport, settings, cage_pm, cage.data, camera)
+        else:
+            action = _compute(viewport, settings, settings.levels, cage_pm, cage.data)
         if not same_levels:
             if render or (render is None and not use_timers()):
                 _compute(render_obj, settings, settings.render_levels, cage_pm, cage.data)
@@ -663,6 +751,7 @@ def on_depsgraph_update(scene, depsgraph):
             meshes.add(data.name)
         elif isinstance(data, bpy.types.Key) and data.user is not None:
             meshes.add(data.user.name)
+    moved = set()           # objects whose transform changed (adaptive results)
     for update_ in depsgraph.updates:
         obj = update_.id.original
         if not isinstance(obj, bpy.types.Object) or obj.type != 'MESH':
@@ -672,6 +761,27 @@ def on_depsgraph_update(scene, depsgraph):
             continue
         new = any(_needs_claim(obj, mod) for mod in mods)
         if new or (obj.data is not None and obj.data.name in meshes):
+            schedule(obj)
+        elif update_.is_updated_transform:
+            moved.add(obj.name)
+    _schedule_adaptive(scene, moved)
+
+
+def _schedule_adaptive(scene, moved):
+    """Adaptive results follow the camera: when the active camera (or the
+    render resolution) changed since the last look, or an adaptive cage moved,
+    schedule those cages. The fingerprint, not the update list, decides, so our
+    own writes (which do not move the camera) never schedule again."""
+    key = camera_fingerprint(scene)
+    camera_changed = key != _state.camera_key
+    _state.camera_key = key
+    if not camera_changed and not moved:
+        return
+    for obj in scene.objects if scene is not None else ():
+        if obj.type != 'MESH' or (not camera_changed and obj.name not in moved):
+            continue
+        settings = [settings_of(mod) for mod in carriers(obj)]
+        if any(entry is not None and uses_adaptive(entry) for entry in settings):
             schedule(obj)
 
 

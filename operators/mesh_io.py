@@ -70,7 +70,7 @@ except ImportError:
 
 __all__ = ["mesh_to_polymesh", "bmesh_to_polymesh", "polymesh_to_mesh",
            "read_vertex_groups", "write_vertex_groups", "vertex_groups_of",
-           "VERTEX_GROUP_PREFIX"]
+           "write_custom_normals", "VERTEX_GROUP_PREFIX"]
 
 F32 = np.float32
 I32 = np.int32
@@ -651,3 +651,21 @@ def _blender_edge_order(mesh, pm):
     if len(want) and (not len(keys) or np.any(keys[found] != want)):
         raise TopologyError("Blender derived an edge that pm.edges does not have")
     return found
+
+
+def write_custom_normals(mesh, normals):
+    """Set per-vertex custom normals (for example the limit surface's).
+
+    Rows that are NaN (vertices an evaluator could not reach) keep Blender's
+    own vertex normal. Blender stores custom normals in a compressed form,
+    good to about 1e-4 rad."""
+    normals = np.asarray(normals, dtype=F64).reshape(-1, 3)
+    if len(normals) != len(mesh.vertices):
+        raise GeometryError(f"{len(normals)} normals for {len(mesh.vertices)} vertices")
+    missing = np.isnan(normals).any(axis=1)
+    if missing.any():
+        own = np.empty(len(mesh.vertices) * 3, dtype=F32)
+        mesh.vertex_normals.foreach_get("vector", own)
+        normals = np.where(missing[:, None], own.reshape(-1, 3), normals)
+    mesh.normals_split_custom_set_from_vertices(np.ascontiguousarray(normals, dtype=F32))
+    return int(missing.sum())

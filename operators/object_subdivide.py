@@ -11,7 +11,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty
 
 from .. import schemes
-from .mesh_io import mesh_to_polymesh, polymesh_to_mesh
+from .mesh_io import mesh_to_polymesh, polymesh_to_mesh, write_custom_normals
 
 # Names whose label is not just the title-cased name.
 _SPECIAL_LABELS = {
@@ -60,6 +60,7 @@ BOUNDARY_ITEMS = (
 
 
 CONFIRM_FACES = 2_000_000    # invoke asks before making more faces than this
+LIMIT_NORMAL_SCHEMES = ("catmull_clark", "loop")   # schemes.LimitEvaluator
 
 
 class SubdivideProperties:
@@ -104,6 +105,12 @@ class OBJECT_OT_subdivision_schemes_subdivide(SubdivideProperties, bpy.types.Ope
     bl_label = "Subdivide (Subdivision Schemes)"
     bl_options = {'REGISTER', 'UNDO'}
 
+    use_limit_normals: BoolProperty(
+        name="Limit Normals",
+        description="Write the limit surface's exact normals as custom normals "
+                    "(Catmull-Clark and Loop)",
+        default=False,
+    )
     uv_smooth: EnumProperty(
         name="UV Smooth",
         description="How UV maps are smoothed (Catmull-Clark, Loop, Butterfly, Kobbelt; "
@@ -165,6 +172,10 @@ class OBJECT_OT_subdivision_schemes_subdivide(SubdivideProperties, bpy.types.Ope
                 new = bpy.data.meshes.new(old.name)
                 new_meshes[old.as_pointer()] = (old, new)
                 polymesh_to_mesh(result, new, vertex_groups=True)
+                if self.use_limit_normals and self.scheme in LIMIT_NORMAL_SCHEMES:
+                    write_custom_normals(new, schemes.LimitEvaluator(
+                        pm, self.scheme, boundary=self.boundary,
+                        use_creases=self.use_creases).vertex_normals(self.levels, strict=False))
                 if not new.materials:
                     for material in old.materials:
                         new.materials.append(material)

@@ -65,6 +65,15 @@ def draw_carrier(layout, context, obj, mod):
     col.prop(settings, "levels")
     col.prop(settings, "render_levels")
     layout.prop(settings, "use_limit_surface")
+    if settings.scheme in live.ADAPTIVE_SCHEMES:
+        adaptive = layout.column(align=True)
+        adaptive.prop(settings, "use_adaptive")
+        sub = adaptive.column(align=True)
+        sub.active = settings.use_adaptive
+        sub.prop(settings, "adaptive_pixels")
+        sub.prop(settings, "adaptive_max_level")
+        if settings.use_adaptive and context.scene.camera is None:
+            adaptive.label(text="No active camera: uniform viewport levels", icon='INFO')
     scheme = live.schemes.refine.get_scheme(settings.scheme)
     for option in scheme.options:
         layout.prop(settings, live.option_property(scheme.name, option))
@@ -115,6 +124,7 @@ def menu_object_subdivide(self, context):
     self.layout.separator()
     self.layout.operator(OBJECT_OT_subdivision_schemes_subdivide.bl_idname)
     self.layout.operator(OBJECT_OT_subdivision_schemes_subdivide_curve.bl_idname)
+    self.layout.operator("object.subdivision_schemes_adaptive")       # operators/adaptive.py
     self.layout.operator("object.subdivision_schemes_write_report")   # operators/report.py
 
 
