@@ -16,13 +16,18 @@ import types
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 import schemes
 from schemes.adaptive import (AdaptiveTessellator, DyadicLimit, adaptive_subdivide,
                               camera_pixel_size)
 from schemes.mesh import INDEX
 from schemes.triangulate import triangulate
+
+
+def cKDTree(points):
+    """SciPy's KD-tree; the tests that use it skip where SciPy is absent (the
+    bpy 4.2 / 5.3 compatibility venvs)."""
+    return pytest.importorskip("scipy.spatial").cKDTree(points)
 from meshes import cube, open_grid, suzanne, torus_grid
 
 try:

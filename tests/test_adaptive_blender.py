@@ -72,11 +72,15 @@ def mesh_stats(me):
     counts = np.bincount(edges, minlength=len(me.edges))
     pos = np.empty(len(me.vertices) * 3, np.float32)
     me.vertices.foreach_get("co", pos)
-    from scipy.spatial import cKDTree
+    from mathutils.kdtree import KDTree      # comes with bpy (no SciPy in every venv)
     pos = pos.reshape(-1, 3)
-    distance, _ = cKDTree(pos).query(pos, k=2)
+    tree = KDTree(len(pos))
+    for index, point in enumerate(pos):
+        tree.insert(point, index)
+    tree.balance()
+    nearest = min(tree.find_n(point, 2)[1][2] for point in pos)
     return (len(me.polygons), int((counts != 2).sum()),
-            len(me.vertices) - len(me.edges) + len(me.polygons), float(distance[:, 1].min()))
+            len(me.vertices) - len(me.edges) + len(me.polygons), float(nearest))
 
 
 def evaluated_mesh_stats(obj):

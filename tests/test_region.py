@@ -130,7 +130,7 @@ def test_nested_splitting_stays_exact(scheme):
     topo = Refiner(local, scheme, 0).level.topology
     got = np.concatenate([local.positions[topo.corner_verts[
         topo.face_offsets[f]:topo.face_offsets[f + 1]]] for f in core])
-    from scipy.spatial import cKDTree
+    cKDTree = pytest.importorskip("scipy.spatial").cKDTree
     distance, _ = cKDTree(full_points).query(got)
     assert distance.max() < 1e-12
 
