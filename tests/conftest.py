@@ -145,3 +145,25 @@ def empty_scene():
     if _installed_module is not None:
         enable_extension(_installed_module)
     return bpy.context.scene
+
+
+_EXIT_STATUS = None
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _EXIT_STATUS
+    _EXIT_STATUS = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """bpy 4.2 segfaults while the interpreter shuts down (exit code 139) in a
+    process where its glTF exporter and ``open_mainfile`` ran (the batch tests);
+    every test has passed or failed and been reported by then. Skip that
+    teardown there, keeping pytest's own exit status. Newer bpy exits cleanly."""
+    if _EXIT_STATUS is None or "bpy" not in sys.modules:
+        return
+    import bpy
+    if bpy.app.version < (4, 3, 0):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT_STATUS)
