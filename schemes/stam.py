@@ -313,10 +313,16 @@ class TrianglePatches:
         c_r = c[rows, r]
         c1, c2 = nxt[c_r], nxt[nxt[c_r]]
         v0, v1, v2 = cv[c_r], cv[c1], cv[c2]
-        q = np.maximum(twin[prv[np.maximum(twin[c_r], 0)]], 0)
-        w = np.maximum(twin[nxt[np.maximum(twin[c2], 0)]], 0)
+        # walk around v1 (and v2) to the third face on this side; a missing twin
+        # means fewer faces there (a boundary vertex with 2 faces is no patch)
+        beside_1 = prv[np.maximum(twin[c_r], 0)]       # the second face's edge at v1
+        beside_2 = nxt[np.maximum(twin[c2], 0)]        # the second face's edge at v2
+        three_1 = (twin[c_r] >= 0) & (twin[beside_1] >= 0) & ~sharp_e[ce[beside_1]]
+        three_2 = (twin[c2] >= 0) & (twin[beside_2] >= 0) & ~sharp_e[ce[beside_2]]
+        q = np.maximum(twin[beside_1], 0)
+        w = np.maximum(twin[beside_2], 0)
         good = (tri & (count == 1) & smooth_regular[v0] & (rule[v1] == 2) & (rule[v2] == 2)
-                & sharp_e[ce[prv[q]]] & sharp_e[ce[nxt[w]]]
+                & three_1 & three_2 & sharp_e[ce[prv[q]]] & sharp_e[ce[nxt[w]]]
                 & clean[v0] & clean[v1] & clean[v2])
         return good, r.astype(INDEX)
 
