@@ -44,12 +44,16 @@ Methods (stam.py holds the per-scheme rules, read off the scheme's own masks):
   the kinds above.  This is exact as well.  A point exactly at (or, after
   SNAP_DEPTH = 48 steps, within 2^-48 of) a vertex that never gets a patch
   takes the exact limit position from ``scheme.limit`` (the masks of
-  ``subdivide(..., limit=True)``); its du / dv / normal are those 2^-24 (local
-  units) into its face -- an approximation (error ~ (λ3/λ2)^24; up to ~3e-4
-  against Loop's tangent masks at regular boundary vertices reached through the
-  middle face).  Interior valence-2 vertices have no tangent plane (the two
-  faces' normals there are opposite).  Nothing in scope raises now;
-  ``strict`` only matters if MAX_DEPTH is ever exhausted.
+  ``subdivide(..., limit=True)``) and the exact normal from the
+  eigen-analysis of the vertex's local subdivision matrix, per sector
+  between sharp edges (vertex_tangents.py; oriented by a point 0.3·2^-21
+  into the face).  The parametric derivatives need not exist there (they
+  vanish or diverge when the subdominant eigenvalue is not 1/2), so du / dv
+  are directions in the tangent plane: the derivatives 2^-24 (local units)
+  into the face, projected onto it.  No tangent plane, so NaN: interior
+  valence-2 vertices (the two faces' normals there are opposite), cone points
+  and corners whose faces meet at an angle.  Nothing in scope raises;
+  ``strict`` refuses those NaN rows, or if MAX_DEPTH is ever exhausted.
 
 No Python loop runs over points: loops are over valences, sub-patches and
 refinement levels.
@@ -65,12 +69,14 @@ from .limit import sub_level
 from .mesh import INDEX, REAL
 from .refine import Refiner
 from .stam import RULES, eigenstructure
+from .vertex_tangents import sector_normals
 
 REGULAR, EXTRAORDINARY, REFINE, BOUNDARY = 0, 1, 2, 3
 SETTLED = 11       # sharpness <= 10 has decayed to 0 or infinity after 10 steps
 SNAP_DEPTH = 48    # still pending here: within 2^-48 of a vertex without a patch
-OFFSET_DEPTH = 24  # normals there: the normal at 2^-24 (local units) into the face
-#   (approximate: error ~ (λ3/λ2)^24 from the offset, ~2^24 ε round-off)
+OFFSET_DEPTH = 24  # du / dv there: the derivatives at 2^-24 (local units) into the face,
+#   projected onto the exact tangent plane (directions, not derivatives)
+PROBE_DEPTH = SETTLED + 10   # the normal there is oriented by one 0.3·2^-21 into the face
 MAX_DEPTH = SNAP_DEPTH + OFFSET_DEPTH + 8
 
 
@@ -201,6 +207,9 @@ class LimitEvaluator:
         faces, p = face_ids, np.stack([u, v], axis=1)
         jac = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()   # p_local = jac p + c
         at_vertex = np.zeros(n, bool)      # position already set from the limit masks
+        snapped = np.zeros(n, bool)        # ... indexed by the input points
+        vertex_normal = np.full((n, 3), np.nan)   # the exact normal there (vertex_tangents.py)
+        probe = np.zeros((n, 2))
         state = self._base
         for depth in range(MAX_DEPTH + 1):
             kind = state.kind[faces]
@@ -228,6 +237,12 @@ class LimitEvaluator:
                     topology = state.level.topology
                     vertex = topology.corner_verts[topology.face_offsets[faces[stuck]]]
                     out[0][index[stuck]] = state.limit_positions(self.options)[vertex]
+                    vertex_normal[index[stuck]] = sector_normals(
+                        state.level, self.scheme, self.boundary, self.options,
+                        state.positions, vertex, faces[stuck])
+                    snapped[index[stuck]] = True
+                    probe[index[stuck]] = _probe(np.stack([u, v], 1)[index[stuck]],
+                                                 p[stuck], jac[stuck], depth)
                     at_vertex[stuck] = True
                     p[stuck] = np.ldexp(1.0, -OFFSET_DEPTH)
             if depth == MAX_DEPTH and not strict:
@@ -243,18 +258,13 @@ class LimitEvaluator:
             at_vertex = at_vertex[rest]
             state, faces, p, jac = self._descend(state, faces, p, jac)
         positions, du, dv = out
-        # At a vertex that never gets a patch (boundary or crease vertices that
-        # are not regular, corners, darts, valence 2) the position is exact but
-        # the derivatives would be those at 2^-OFFSET_DEPTH into the face, which
-        # is not exact (measured: wrong at some boundary vertices): NaN there.
-        approximate = np.zeros(len(face_ids), dtype=bool)
-        approximate[index[at_vertex]] = True
-        for array in (du, dv):
-            array[approximate] = np.nan
-        normals = np.cross(du, dv)
-        length = np.linalg.norm(normals, axis=1, keepdims=True)
-        normals = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
-        normals[np.isnan(length[:, 0])] = np.nan
+        normals = _unit(np.cross(du, dv))
+        if snapped.any():
+            near = self.evaluate(face_ids[snapped], probe[snapped, 0], probe[snapped, 1],
+                                 strict=False).normals
+            sign = np.sign(np.einsum("ij,ij->i", vertex_normal[snapped], near))
+            vertex_normal[snapped] *= np.where(sign == 0, np.nan, sign)[:, None]
+        _at_vertices_without_patch(snapped, vertex_normal, du, dv, normals)
         return LimitSample(positions, du, dv, normals)
 
     def _regular(self, state, faces, p):
@@ -377,8 +387,8 @@ class LimitEvaluator:
 
         ``vertex_limit(L).normals`` are the limit normals to write into Blender
         as custom normals of that result (cast to float32 there).  ``strict=False``
-        gives NaN rows at vertices outside the scope (on boundaries and
-        infinitely sharp creases) instead of raising."""
+        gives NaN rows where the surface has no tangent plane (see the module
+        docstring) instead of raising."""
         if isinstance(levels, bool) or int(levels) != levels or levels < 0:
             raise OptionError(f"levels must be a whole number >= 0, got {levels!r}")
         depth = max(int(levels), self.patch_level) - self.patch_level
@@ -402,13 +412,6 @@ class LimitEvaluator:
         params = np.einsum("nij,nj->ni", a[face], rules.CORNER_PARAMS[local]) + b[face]
         params = np.round(params * 2.0 ** depth) / 2.0 ** depth     # dyadic, exactly
         sample = self.evaluate(patch_of[face], params[:, 0], params[:, 1], strict=strict)
-        if self.scheme_name == "loop":
-            # Loop's derivatives at boundary and crease vertices are not right yet
-            # (measured against a deep subdivision: up to 117 degrees off at
-            # Suzanne's 3-edge boundary vertices): NaN there too.
-            feature = feature_vertices(refiner)[:, None]
-            sample = LimitSample(sample.positions, *(np.where(feature, np.nan, a) for a in
-                                                      (sample.du, sample.dv, sample.normals)))
         sample = _refuse_missing_tangents(sample, strict)
         if levels < self.patch_level:      # vertex points keep their indices
             keep = self._n_prepared
@@ -428,6 +431,40 @@ class LimitEvaluator:
         return {}
 
 
+def _probe(params, local, jac, depth):
+    """A parameter 0.3·2^-PROBE_DEPTH from the vertex (local (0, 0)) the
+    points ``params`` got stuck at, along the diagonal of the face holding
+    them: the faces at a vertex are corner children of each other, so the
+    diagonal stays inside them up to the level the vertex was made."""
+    inverse = np.linalg.inv(jac)                      # local -> patch parameters
+    vertex = params - np.einsum("nij,nj->ni", inverse, local)
+    step = np.einsum("nij,j->ni", inverse, np.full(2, 0.3 * 2.0 ** (depth - PROBE_DEPTH)))
+    return vertex + step
+
+
+def _unit(vectors):
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    unit = np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0)
+    unit[np.isnan(length[:, 0])] = np.nan
+    return unit
+
+
+def _at_vertices_without_patch(rows, exact, du, dv, normals):
+    """At a vertex that never gets a patch the parametric derivatives need not
+    exist (they vanish or diverge when the subdominant eigenvalue is not 1/2).
+    There the normal is the exact one of vertex_tangents.py, and du / dv are
+    the derivatives 2^-OFFSET_DEPTH into the face projected onto its tangent
+    plane: directions in it, not derivatives.  NaN where vertex_tangents.py
+    finds no tangent plane."""
+    n = exact[rows]
+    normals[rows] = n
+    for d in (du, dv):
+        d[rows] -= np.einsum("ij,ij->i", d[rows], n)[:, None] * n
+    missing = np.flatnonzero(rows)[np.isnan(n).any(axis=1)]
+    for array in (du, dv, normals):
+        array[missing] = np.nan
+
+
 def feature_vertices(refiner):
     """(N,) bool: vertices on a boundary or an infinitely sharp edge, or with an
     infinitely sharp vertex crease, at the refiner's last level."""
@@ -439,12 +476,13 @@ def feature_vertices(refiner):
 
 
 def _refuse_missing_tangents(sample, strict):
-    """strict: refuse vertices whose tangents are not exact (NaN rows)."""
+    """strict: refuse vertices where the limit surface has no exact tangent
+    plane (NaN rows; vertex_tangents.py lists where)."""
     missing = np.isnan(sample.normals).any(axis=1)
     if strict and missing.any():
-        raise OptionError(f"limit tangents at vertex {int(np.flatnonzero(missing)[0])} "
-                          f"(a boundary, crease, corner, dart or valence-2 vertex) are not "
-                          f"exact yet; use strict=False for NaN rows there")
+        raise OptionError(f"vertex {int(np.flatnonzero(missing)[0])} has no exact tangent plane "
+                          f"(an interior valence-2 vertex, a cone point or a corner whose "
+                          f"faces meet at an angle); use strict=False for NaN rows there")
     return sample
 
 

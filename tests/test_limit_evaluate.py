@@ -139,21 +139,22 @@ def test_derivatives_match_finite_differences(name, scheme):
 
 @pytest.mark.parametrize("name", MESHES)
 def test_loop_vertex_normals_equal_tangent_mask_normals(name):
+    """Away from boundaries and creases OpenSubdiv's Loop tangent masks are
+    exact, and the evaluator agrees with them.  (At extraordinary boundary
+    vertices the masks are approximations -- 8 degrees off on Suzanne --
+    and test_vertex_tangents.py checks the evaluator there against deep
+    subdivision instead.)"""
     mesh = meshes.ALL[name]()
     ev = schemes.LimitEvaluator(mesh, "loop")
     for level in (1, 2):
         got = ev.vertex_normals(level, strict=False)
         refiner = schemes.Refiner(mesh, "loop", level)
         expected = refiner.limit_normals()
-        # tangents at vertices without a patch (boundary/crease vertices that
-        # are not regular, corners, darts, valence 2) are not exact yet: NaN there
-        # (strict=True refuses); everywhere else exact
         missing = np.isnan(got).any(axis=1)
         assert not (missing & ~unpatched(refiner)).any()
-        assert np.abs(got[~missing] - expected[~missing]).max(initial=0) < 1e-6
-        if missing.any():
-            with pytest.raises(schemes.OptionError, match="not exact yet"):
-                ev.vertex_normals(level)
+        interior = ~unpatched(refiner)
+        assert interior.mean() > 0.9
+        assert np.abs(got[interior] - expected[interior]).max() < 1e-6
 
 
 @pytest.mark.parametrize("name", ["cube", "mixed_closed", "suzanne"])
