@@ -166,6 +166,18 @@ def dihedral_angles(mesh):
     return np.degrees(np.arctan2(sine, cosine))
 
 
+def chordal_error(mesh):
+    """Max over interior edges of length x dihedral angle (radians) / 4: a
+    bound on how far a fine mesh lies from the smooth surface it samples (an
+    arc's sagitta is length x angle / 8; a factor 2 to spare)."""
+    edges, _ = interior_edge_faces(mesh)
+    if len(edges) == 0:
+        return 0.0
+    ends = mesh.positions[np.asarray(mesh.edges)[edges]]
+    length = np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1)
+    return float((length * np.radians(dihedral_angles(mesh))).max() / 4)
+
+
 # ------------------------------------------------------------------- curvature
 def corner_angles(points, triangles):
     """(T, 3) the interior angle (radians) at each corner of each triangle."""

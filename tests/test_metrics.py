@@ -212,3 +212,19 @@ def test_smoothness_keys_and_finer_is_smoother():
     assert fine["dihedral_deg"]["max"] < coarse["dihedral_deg"]["max"]
     for stats in (coarse, fine):
         assert stats["gaussian_curvature"]["angle_defect_sum"] == pytest.approx(4 * np.pi)
+
+
+def test_chordal_error_bounds_the_distance_to_the_sphere_sampled():
+    """Cube faces split 16 x 16 and pushed onto the unit sphere: every face
+    centre and edge midpoint lies within chordal_error of the sphere; a flat
+    grid has none."""
+    mesh = schemes.subdivide(meshes.cube(), "simple", 4)
+    mesh.positions /= np.linalg.norm(mesh.positions, axis=1, keepdims=True)
+    bound = metrics.chordal_error(mesh)
+    points, triangles, _ = metrics.triangulation(mesh)
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    samples = np.concatenate([(a + b + c) / 3, (a + b) / 2, (b + c) / 2])
+    gap = 1 - np.linalg.norm(samples, axis=1)
+    assert 0 < gap.max() <= bound < 4 * gap.max()
+    flat = meshes.open_grid(bump=0.0)
+    assert metrics.chordal_error(flat) == 0.0
