@@ -31,6 +31,7 @@ import numpy as np
 
 from .errors import OptionError
 from .mesh import INDEX, PolyMesh, take_or_zero
+from .mid_edge import STARS_KEY
 from .refine import Refiner, _prepared, get_scheme
 from .topology import Topology
 
@@ -212,8 +213,29 @@ def cut(mesh, keep, *, attributes=True):
                       edges=edges, corner_edges=corner_edges.reshape(-1),
                       edge_creases=mesh.edge_creases[edge_ids],
                       vertex_creases=mesh.vertex_creases[vertices],
-                      metadata=dict(mesh.metadata), validate=False, **extra)
+                      metadata=cut_metadata(mesh.metadata, vertices), validate=False, **extra)
     return region, vertices.astype(INDEX), kept
+
+
+def cut_metadata(metadata, points):
+    """Metadata for a mesh whose point i is point ``points[i]`` of the mesh
+    ``metadata`` came with: Mid-Edge's crease stars (``mid_edge.STARS_KEY``)
+    name points, so they are renumbered (a cut keeps those inside it)."""
+    out = dict(metadata)
+    if STARS_KEY in out:
+        out[STARS_KEY] = np.flatnonzero(np.isin(points, out[STARS_KEY])).astype(INDEX)
+    return out
+
+
+def join_metadata(metadatas, point_offsets):
+    """Metadata for disjoint meshes joined in order (their points shifted by
+    ``point_offsets``): the first one's, with every mesh's crease stars."""
+    out = dict(metadatas[0])
+    if any(STARS_KEY in m for m in metadatas):
+        out[STARS_KEY] = np.concatenate(
+            [np.asarray(m.get(STARS_KEY, []), dtype=INDEX) + offset
+             for m, offset in zip(metadatas, point_offsets)])
+    return out
 
 
 def _prepared_face_origin(mesh, prepared, step):

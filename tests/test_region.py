@@ -135,6 +135,29 @@ def test_nested_splitting_stays_exact(scheme):
     assert distance.max() < 1e-12
 
 
+@pytest.mark.parametrize("scheme", ["mid_edge", "catmull_clark"])
+def test_nested_splitting_with_creases_stays_exact(scheme):
+    """The same with random creases: a Mid-Edge result on an odd level lists
+    its crease stars by point index in its metadata, and a cut renumbers them
+    (copied unchanged they pinned the wrong points: up to 0.025 off)."""
+    mesh = meshes.with_random_creases(meshes.suzanne(), 2)
+    full_points = Refiner(mesh, scheme, 4).evaluate(mesh.positions)
+    cKDTree = pytest.importorskip("scipy.spatial").cKDTree
+    tree = cKDTree(full_points)
+    for start in (123, 200, 300):
+        region = split_region(mesh, scheme, [start])
+        local, core = region.mesh, region.faces
+        for level in range(4):
+            refiner = Refiner(local, scheme, 1)
+            group = np.flatnonzero(refiner.level.origin("face") == core[-1])
+            sub = split_region(refiner.result(), scheme, group)
+            local, core = sub.mesh, sub.faces
+        topo = Refiner(local, scheme, 0).level.topology
+        got = np.concatenate([local.positions[topo.corner_verts[
+            topo.face_offsets[f]:topo.face_offsets[f + 1]]] for f in core])
+        assert tree.query(got)[0].max() < 1e-12
+
+
 def test_creases_attributes_and_maps_carried():
     mesh = meshes.with_random_creases(meshes.torus_grid(), 3)
     mesh.uv_maps["UVMap"] = np.random.default_rng(0).random((mesh.n_corners, 2))
