@@ -7,6 +7,8 @@ default, 1e-4 x the bounding-box diagonal.
 
 - ours, cold: ``schemes.intersect_ray`` per ray (every call splits from scratch);
 - ours, warm: one ``RayIntersector`` for all rays (parts split once are kept);
+- ours, batch: a fresh ``RayIntersector`` (built inside the timing) and one
+  ``intersect_many`` call for the first n rays, cast together;
 - uniform: ``subdivide`` to the smallest level whose chordal error (max over
   edges of length x dihedral angle / 4) is within the same tolerance, with
   limit=True, + ``BVHTree.FromPolygons`` + one ``ray_cast`` per ray.
@@ -34,22 +36,9 @@ from mathutils.bvhtree import BVHTree  # noqa: E402
 import schemes  # noqa: E402
 from meshes import suzanne, torus_grid  # noqa: E402
 from schemes.bounds import lebesgue_constant  # noqa: E402
+from schemes.metrics import chordal_error  # noqa: E402
 
 LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True}
-
-
-def chordal_error(mesh):
-    topology = schemes.Topology.of_mesh(mesh, check=False)
-    p, cv, off = mesh.positions, mesh.corner_verts, mesh.face_offsets
-    a, b, c = p[cv[off[:-1]]], p[cv[off[:-1] + 1]], p[cv[off[:-1] + 2]]
-    normals = np.cross(b - a, c - a)
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    faces = topology.edge_faces
-    both = (faces >= 0).all(axis=1)
-    cos = np.einsum("ij,ij->i", normals[faces[both, 0]], normals[faces[both, 1]])
-    angle = np.arccos(np.clip(cos, -1, 1))
-    length = np.linalg.norm(p[mesh.edges[both, 0]] - p[mesh.edges[both, 1]], axis=1)
-    return float((length * angle).max() / 4)
 
 
 def rays(mesh, n, seed=0):
@@ -115,16 +104,24 @@ def main():
             hits += caster.intersect(o, d) is not None
             if i in counts:
                 warm[i] = time.perf_counter() - start
+        # ours, batch: build + one intersect_many per count (from scratch each time)
+        batch = {}
+        for n in counts:
+            origins = np.array([o for o, _ in all_rays[:n]])
+            directions = np.array([d for _, d in all_rays[:n]])
+            start = time.perf_counter()
+            schemes.RayIntersector(mesh, scheme).intersect_many(origins, directions)
+            batch[n] = time.perf_counter() - start
         print(f"\n{scheme} on {name} ({mesh.n_faces} faces), tolerance {tol:.2e}; "
               f"uniform: level {level}, {n_deep:,} faces, chordal error {chord:.2e}, "
               f"build {build:.2f} s, ray_cast {cast * 1e6:.1f} us/ray; "
               f"ours: {hits}/{len(all_rays)} hits, {caster.parts_visited} parts visited")
-        print(f"{'rays':>6} {'ours cold s':>12} {'ours warm s':>12} {'uniform s':>10} "
-              f"{'cold/unif':>10} {'warm/unif':>10}")
+        print(f"{'rays':>6} {'ours cold s':>12} {'ours warm s':>12} {'ours batch s':>13} "
+              f"{'uniform s':>10} {'cold/unif':>10} {'warm/unif':>10} {'batch/unif':>11}")
         for n in counts:
             unif = build + n * cast
-            print(f"{n:>6} {cold * n:>12.3f} {warm[n]:>12.3f} {unif:>10.3f} "
-                  f"{cold * n / unif:>10.3f} {warm[n] / unif:>10.3f}")
+            print(f"{n:>6} {cold * n:>12.3f} {warm[n]:>12.3f} {batch[n]:>13.3f} {unif:>10.3f} "
+                  f"{cold * n / unif:>10.3f} {warm[n] / unif:>10.3f} {batch[n] / unif:>11.3f}")
         per_warm = warm[max(counts)] / max(counts)
         for label, per in (("cold", cold), ("warm", per_warm)):
             if per > cast:

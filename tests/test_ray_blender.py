@@ -18,6 +18,7 @@ import pytest
 
 import meshes
 import schemes
+from schemes.metrics import chordal_error
 from schemes.ray import RayIntersector, intersect_ray
 
 pytestmark = pytest.mark.blender
@@ -51,22 +52,6 @@ def _deep(name, scheme):
                                         deep.n_faces, -1).tolist())
         _cache[key] = mesh, deep, tree, chordal_error(deep)
     return _cache[key]
-
-
-def chordal_error(mesh):
-    """Max over edges of length x dihedral angle / 4: the arc's sagitta is
-    length x angle / 8, with a factor 2 to spare."""
-    topology = schemes.Topology.of_mesh(mesh, check=False)
-    p, cv, off = mesh.positions, mesh.corner_verts, mesh.face_offsets
-    a, b, c = p[cv[off[:-1]]], p[cv[off[:-1] + 1]], p[cv[off[:-1] + 2]]
-    normals = np.cross(b - a, c - a)
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    faces = topology.edge_faces
-    both = (faces >= 0).all(axis=1)
-    cos = np.einsum("ij,ij->i", normals[faces[both, 0]], normals[faces[both, 1]])
-    angle = np.arccos(np.clip(cos, -1, 1))
-    length = np.linalg.norm(p[mesh.edges[both, 0]] - p[mesh.edges[both, 1]], axis=1)
-    return float((length * angle).max() / 4)
 
 
 def _rays(mesh, n, seed):

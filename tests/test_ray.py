@@ -1,0 +1,136 @@
+"""schemes/ray.py without Blender: hits against a brute-force ray cast on a
+deep limit subdivision, batches against single rays.
+
+The allowed error is derived as in test_ray_blender.py: our hit is within
+``tolerance`` of the limit surface along the flat piece's normal, the deep
+mesh within its chordal error ``chord`` (max edge length x dihedral angle / 4),
+so the distances along the ray differ by at most (tolerance + chord) / |cos|.
+Rays whose hit/miss flips when the origin moves by twice that are grazing and
+may disagree.
+"""
+
+import numpy as np
+import pytest
+
+import meshes
+import schemes
+from schemes.metrics import chordal_error
+from schemes.ray import RayIntersector
+
+LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True}
+CASES = [("cube", "catmull_clark", 5), ("cube", "loop", 4), ("open_grid", "catmull_clark", 5),
+         ("creased", "catmull_clark", 5), ("mixed_open", "doo_sabin", 5),
+         ("creased", "loop", 4)]
+
+
+def _mesh(name):
+    if name == "creased":
+        return meshes.with_random_creases(meshes.mixed_closed(), seed=3)
+    return getattr(meshes, name)()
+
+
+def _triangles(mesh):
+    off, cv, p = mesh.face_offsets, mesh.corner_verts, mesh.positions
+    k = np.diff(off) - 2
+    first = np.repeat(off[:-1], k)
+    step = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
+    return p[cv[first]], p[cv[first + step + 1]], p[cv[first + step + 2]]
+
+
+def _brute_cast(tris, origin, unit):
+    """(t, unit normal) of the nearest triangle hit, or None (Moller-Trumbore)."""
+    a, b, c = tris
+    e1, e2 = b - a, c - a
+    q = np.cross(unit, e2)
+    det = np.einsum("ij,ij->i", e1, q)
+    ok = np.abs(det) > 1e-14
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
+    s = origin - a
+    u = np.einsum("ij,ij->i", s, q) * inv
+    r = np.cross(s, e1)
+    v = (r @ unit) * inv
+    t = np.einsum("ij,ij->i", e2, r) * inv
+    inside = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    if not inside.any():
+        return None
+    i = int(np.flatnonzero(inside)[np.argmin(t[inside])])
+    n = np.cross(e1[i], e2[i])
+    return float(t[i]), n / np.linalg.norm(n)
+
+
+def _rays(mesh, n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = mesh.positions.min(0), mesh.positions.max(0)
+    centre, radius = (lo + hi) / 2, np.linalg.norm(hi - lo)
+    d = rng.normal(size=(n, 3))
+    origins = centre + 1.2 * radius * d / np.linalg.norm(d, axis=1, keepdims=True)
+    targets = lo + (hi - lo) * rng.random((n, 3))
+    return origins, targets - origins
+
+
+def _grazing(tris, origin, unit, eps):
+    side = np.cross(unit, [1.0, 0.3, 0.1])
+    side /= np.linalg.norm(side)
+    other = np.cross(unit, side)
+    base = _brute_cast(tris, origin, unit) is None
+    return any((_brute_cast(tris, origin + s * eps * v, unit) is None) != base
+               for v in (side, other) for s in (-1, 1))
+
+
+@pytest.mark.parametrize("name, scheme, levels", CASES)
+def test_agrees_with_deep_mesh(name, scheme, levels):
+    mesh = _mesh(name)
+    deep = schemes.subdivide(mesh, scheme, levels, limit=LIMIT[scheme])
+    tris, chord = _triangles(deep), chordal_error(deep)
+    caster = RayIntersector(mesh, scheme)
+    allowed = caster.tolerance + chord
+    origins, directions = _rays(mesh, 40, seed=len(name) + levels)
+    hits = grazing = 0
+    for origin, direction in zip(origins, directions):
+        unit = direction / np.linalg.norm(direction)
+        ours, theirs = caster.intersect(origin, direction), _brute_cast(tris, origin, unit)
+        if (ours is None) != (theirs is None):
+            assert _grazing(tris, origin, unit, 2 * allowed), (origin, direction)
+            grazing += 1
+            continue
+        if ours is None:
+            continue
+        hits += 1
+        cos = abs(float(unit @ theirs[1]))
+        if cos > 0.05:
+            assert abs(ours.t - theirs[0]) <= allowed / cos + 1e-9, (ours.t, theirs[0])
+        assert np.allclose(ours.point, origin + ours.t * unit)
+        assert 0 <= ours.face < mesh.n_faces
+        assert abs(np.linalg.norm(ours.normal) - 1) < 1e-9
+    assert hits >= 5
+    assert grazing <= 2
+
+
+@pytest.mark.parametrize("scheme", ["catmull_clark", "loop"])
+def test_batch_matches_single_rays(scheme):
+    """intersect_many gives what one intersect per ray gives (fresh or warm)."""
+    mesh = meshes.torus_grid(24, 16)
+    origins, directions = _rays(mesh, 25, seed=7)
+    batch = RayIntersector(mesh, scheme).intersect_many(origins, directions)
+    warm = RayIntersector(mesh, scheme)
+    for origin, direction, together in zip(origins, directions, batch):
+        alone = schemes.intersect_ray(mesh, scheme, origin, direction)
+        again = warm.intersect(origin, direction)
+        for other in (alone, again):
+            assert (other is None) == (together is None)
+            if other is not None:
+                assert abs(other.t - together.t) <= 1e-9
+                assert other.face == together.face and other.depth == together.depth
+                assert np.allclose(other.normal, together.normal, atol=1e-9)
+    assert sum(h is not None for h in batch) >= 5
+
+
+def test_rays_from_inside_and_away():
+    torus = meshes.torus_grid(24, 16)
+    caster = RayIntersector(torus, "catmull_clark")
+    hits = caster.intersect_many([[1.0, 0.0, 0.0], [-3.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+                                 [[0.0, 0.3, 1.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    assert hits[0] is not None and 0.15 < hits[0].t < 0.5
+    assert hits[1] is None and hits[2] is None
+    with pytest.raises(schemes.OptionError):
+        caster.intersect_many([[0.0, 0, 5], [0.0, 0, 5]], [[0.0, 0, -1], [0.0, 0, 0]])
