@@ -68,7 +68,7 @@ from .errors import OptionError
 from .limit import sub_level
 from .mesh import INDEX, REAL
 from .refine import Refiner
-from .stam import RULES, eigenstructure
+from .stam import RULES, eigenstructure, stam_weights
 from .vertex_tangents import sector_normals
 
 REGULAR, EXTRAORDINARY, REFINE, BOUNDARY = 0, 1, 2, 3
@@ -304,59 +304,14 @@ class LimitEvaluator:
             for r in np.unique(corner[valence == n]):
                 pick = np.flatnonzero((valence == n) & (corner == r))
                 unique, inverse = np.unique(faces[pick], return_inverse=True)
-                coeffs = np.einsum("ik,nkd->nid", eig.vinv,
-                                   state.control(unique, r, n, rules))[inverse]
+                control = state.control(unique, r, n, rules)[inverse]
                 rot = rules.ROT_M[r]
                 q = p[pick] @ rot.T + rules.ROT_O[r]
-                y, yu, yv = self._stam(eig, q, coeffs)
+                y, yu, yv = (np.einsum("nk,nkd->nd", w, control)
+                             for w in stam_weights(rules, eig, q, self.options))
                 x[pick] = y
                 xu[pick] = rot[0, 0] * yu + rot[1, 0] * yv
                 xv[pick] = rot[0, 1] * yu + rot[1, 1] * yv
-        return x, xu, xv
-
-    def _stam(self, eig, q, coeffs):
-        """Stam's evaluation with the extraordinary vertex at (0, 0)."""
-        rules = self.rules
-        n = len(q)
-        x, xu, xv = (np.zeros((n, 3)) for _ in range(3))
-        m = rules.measure(q)
-        at_vertex = m <= 0.0
-        _, exponent = np.frexp(m)
-        j = np.maximum(-exponent, 0)                       # k - 1
-        s = np.ldexp(q, j[:, None])                        # scaled into level k's ring
-        b = rules.which_child(s)
-        without_dominant = coeffs - np.einsum("ik,nkd->nid", eig.dominant_projector, coeffs)
-        for child in range(1, rules.children):
-            pick = np.flatnonzero((b == child) & ~at_vertex)
-            if len(pick) == 0:
-                continue
-            t = s[pick] @ rules.CHILD_M[child].T + rules.CHILD_O[child]
-            powered = eig.power(j[pick], coeffs[pick])
-            # the dominant (λ = 1) part is constant: its derivative is exactly 0,
-            # but its round-off would grow like 2^(k-1), so it is removed first
-            varying = eig.power(j[pick], without_dominant[pick])
-            w, wu, wv = (basis @ eig.phi[child] for basis in rules.basis(t, self.options))
-            scale = np.ldexp(1.0, j[pick])[:, None]
-            mm = rules.CHILD_M[child]
-            yu, yv = (np.einsum("nk,nkd->nd", wb, varying) for wb in (wu, wv))
-            x[pick] = np.einsum("nk,nkd->nd", w, powered)
-            xu[pick] = scale * (mm[0, 0] * yu + mm[1, 0] * yv)
-            xv[pick] = scale * (mm[0, 1] * yu + mm[1, 1] * yv)
-        pick = np.flatnonzero(at_vertex)
-        if len(pick):
-            c = coeffs[pick]
-            dominant = np.einsum("ik,nkd->nid", eig.dominant_projector, c)
-            sub = np.einsum("ik,nkd->nid", eig.subdominant_projector, c)
-            for axis, param in enumerate(rules.EDGE_PARAMS):
-                point = np.array([param])
-                child = int(rules.which_child(point)[0])
-                mm = rules.CHILD_M[child]
-                t = point @ mm.T + rules.CHILD_O[child]
-                w, wu, wv = (basis @ eig.phi[child] for basis in rules.basis(t, self.options))
-                if axis == 0:
-                    x[pick] = np.einsum("k,nkd->nd", w[0], dominant)
-                deriv = mm[0, axis] * wu[0] + mm[1, axis] * wv[0]
-                (xu if axis == 0 else xv)[pick] = np.einsum("k,nkd->nd", deriv, sub)
         return x, xu, xv
 
     def _descend(self, state, faces, p, jac):

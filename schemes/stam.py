@@ -507,6 +507,55 @@ def _projector(a, mu):
     return right @ np.linalg.solve(left.T @ right, left.T)
 
 
+def stam_weights(rules, eig, q, options=None):
+    """Stam's evaluation (1998) as weights on a patch's control points seen from
+    its extraordinary corner at (0, 0): (w, wu, wv), each (len(q), K).
+
+    A point lies in regular sub-patch b of ring level k = j + 1 (j from
+    ``rules.measure``); its weights are the regular basis there times
+    Φ_b Λ^j V^-1.  The dominant (λ = 1) part is constant, so it is left out of
+    the derivatives (its round-off would grow like 2^j).  At the vertex itself
+    w is the dominant eigen-component and wu / wv the limit tangents along the
+    patch's u and v edges (the subdominant components, scaled as a regular
+    patch's): the parametric derivatives vanish or diverge there.  Loops run
+    over sub-patches and ring levels, not points."""
+    out = [np.zeros((len(q), eig.vinv.shape[1])) for _ in range(3)]
+    measure = rules.measure(q)
+    at_vertex = measure <= 0.0
+    _, exponent = np.frexp(measure)
+    j = np.maximum(-exponent, 0)                       # k - 1
+    s = np.ldexp(q, j[:, None])                        # scaled into level k's ring
+    which = rules.which_child(s)
+    varying = eig.vinv - eig.dominant_projector @ eig.vinv
+    for child in range(1, rules.children):
+        inside = (which == child) & ~at_vertex
+        mm = rules.CHILD_M[child]
+        for level in np.unique(j[inside]):
+            pick = np.flatnonzero(inside & (j == level))
+            t = s[pick] @ mm.T + rules.CHILD_O[child]
+            w, wu, wv = (basis @ eig.phi[child] for basis in rules.basis(t, options))
+            power = np.array([level])
+            out[0][pick] = w @ eig.power(power, eig.vinv[None])[0]
+            moving = eig.power(power, varying[None])[0]
+            yu, yv = wu @ moving, wv @ moving
+            scale = np.ldexp(1.0, int(level))
+            out[1][pick] = scale * (mm[0, 0] * yu + mm[1, 0] * yv)
+            out[2][pick] = scale * (mm[0, 1] * yu + mm[1, 1] * yv)
+    pick = np.flatnonzero(at_vertex)
+    if len(pick):
+        for axis, param in enumerate(rules.EDGE_PARAMS):
+            point = np.array([param])
+            child = int(rules.which_child(point)[0])
+            mm = rules.CHILD_M[child]
+            t = point @ mm.T + rules.CHILD_O[child]
+            w, wu, wv = (basis @ eig.phi[child] for basis in rules.basis(t, options))
+            if axis == 0:
+                out[0][pick] = w[0] @ eig.dominant_projector @ eig.vinv
+            deriv = mm[0, axis] * wu[0] + mm[1, axis] * wv[0]
+            out[1 + axis][pick] = deriv @ eig.subdominant_projector @ eig.vinv
+    return tuple(out)
+
+
 def eigenstructure(scheme, n, options=None):
     """The cached ``Eigenstructure`` of ``scheme`` ("catmull_clark" or "loop") at valence n."""
     options = {} if options is None else options
