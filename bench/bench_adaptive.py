@@ -8,9 +8,10 @@ Catmull-Clark and Loop) with a 1920 x 1080, 50 mm camera looking at part of
 it. For a pixel tolerance the adaptive result gets a level per patch; the
 uniform alternative is ``subdivide(mesh, scheme, L, limit=True)`` at the
 largest level L the adaptive result needed for the same tolerance. Timed,
-best of N (3): adaptive = evaluator + level choice + tessellation (also shown
-without building the evaluator, as the live modifier does on a camera move).
-Ratios are adaptive / uniform.
+best of N (3): adaptive = evaluator + level choice + tessellation; "camera
+move" = level choice + tessellation for a camera nudged sideways, with the
+tessellator kept (as the live modifier does: grids of patches whose level did
+not change are reused). Ratios are adaptive / uniform.
 """
 
 import argparse
@@ -56,8 +57,17 @@ def run(name, mesh, scheme, camera, tolerance, max_level, repeat):
         return tess, levels, tess.tessellate(levels)
 
     t_adaptive, (tess, levels, result) = best(adaptive, repeat)
-    t_move, _ = best(lambda: tess.tessellate(tess.patch_levels(
-        max_level=max_level, camera=camera, pixel_tolerance=tolerance)), repeat)
+    nudged = {**camera, "matrix": np.array(camera["matrix"], float)}
+    nudged["matrix"][0, 3] += 0.05                 # 5 cm sideways
+    views = [camera, nudged]
+
+    def move():                                     # alternate: each call follows the other
+        views.reverse()
+        moved = tess.patch_levels(max_level=max_level, camera=views[0],
+                                  pixel_tolerance=tolerance)
+        return moved, tess.tessellate(moved)
+
+    t_move, (moved, _) = best(move, repeat)
     level = int(levels.max())
     t_uniform, uniform = best(lambda: schemes.subdivide(mesh, scheme, level, limit=True),
                               repeat)
@@ -65,7 +75,8 @@ def run(name, mesh, scheme, camera, tolerance, max_level, repeat):
     print(f"{name:<28} tol {tolerance:>4.1f}px  levels {int(levels.min())}..{level} "
           f"(patches per level {counts.tolist()})")
     print(f"  adaptive   {t_adaptive * 1e3:9.1f} ms  {result.n_faces:>10,} faces  "
-          f"(camera move only: {t_move * 1e3:.1f} ms)")
+          f"(camera move: {t_move * 1e3:.1f} ms, {(moved != levels).mean():.1%} of the "
+          f"patches change level)")
     print(f"  uniform L{level} {t_uniform * 1e3:9.1f} ms  {uniform.n_faces:>10,} faces")
     print(f"  ratio      time {t_adaptive / t_uniform:6.3f}  (move {t_move / t_uniform:.3f})"
           f"  faces {result.n_faces / uniform.n_faces:6.3f}")
@@ -77,7 +88,7 @@ def main():
     args = parser.parse_args()
     cam = {"resolution": (1920, 1080), "lens": 50.0}
     print(f"numpy {np.__version__}; evaluator schemes.evaluate.LimitEvaluator "
-          f"(fallback grid on patches it does not cover)")
+          f"(grids evaluated in bulk per patch kind and level)")
     run("suzanne catmull_clark", suzanne(), "catmull_clark",
         {**cam, "matrix": look_at((0.6, -2.5, 0.6), (0.2, 0, 0.2))}, 4.0, 5, args.repeat)
     torus = torus_grid(100, 100, major=1.0, minor=0.35)

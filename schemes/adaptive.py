@@ -35,6 +35,19 @@ lead to tears where the different resolutions meet")
     with the extra points inserted on its boundary sides), so there are no
     T-junctions. The result is a closed 2-manifold when the input is, with the
     input's Euler characteristic.
+
+Cost (``PatchGrids``)
+  - each patch's grid is evaluated in bulk: patches of one kind and level
+    share one weight matrix (grid parameters x control points: the B-spline /
+    box-spline basis, ghosted boundary patches, Stam's eigenbasis per valence),
+    applied to all their control points at once; patches that need local
+    refinement take the evaluator's refinement step and recurse on the
+    children; only points still pending after MAX_DESCENT steps (at vertices
+    that never get a patch) go through ``LimitEvaluator.evaluate``;
+  - a tessellator keeps the grids of its last call: a camera move evaluates
+    only the patches whose level changed;
+  - the output edges are numbered topologically (segments along patch edges,
+    then each patch's inner grid edges), without sorting vertex pairs.
 """
 
 from functools import lru_cache
@@ -45,10 +58,10 @@ import numpy as np
 
 from .errors import BudgetError, OptionError
 from .mesh import INDEX, REAL, PolyMesh
-from .refine import Refiner
 
 SCHEMES = ("catmull_clark", "loop")
 MAX_LEVEL = 10
+MAX_DESCENT = 4      # local refinement steps in bulk (PatchGrids), then _pending
 
 
 # ================================================================ templates
@@ -115,26 +128,24 @@ def _template(k, level):
     free = (corner < 0) & (side < 0)
     interior = np.full(len(i), -1, INDEX)
     interior[free] = np.arange(int(free.sum()))
+    # the grid edges inside the patch: one per pair of cells sharing a side
+    ends = np.stack([start, np.roll(start, -1, axis=1)], axis=2)     # cell side a -> b
+    key = ends.min(axis=2) * len(i) + ends.max(axis=2)
+    inside = np.asarray(on) < 0
+    inner_keys, side_edge = np.unique(key[inside], return_inverse=True)
+    cell_edge = np.full(start.shape, -1, INDEX)
+    cell_edge[inside] = side_edge
+    # inverse maps: the point of each corner, of each (side, t), of each interior index
+    corner_point = np.flatnonzero(corner >= 0)[np.argsort(corner[corner >= 0])]
+    side_point = np.zeros((k, n + 1), INDEX)
+    on_side = np.flatnonzero(side >= 0)
+    side_point[side[on_side], t[on_side]] = on_side
     return {"uv": np.stack([i, j], axis=1) / n, "corner": corner, "side": side, "t": t,
             "interior": interior, "n_interior": int(free.sum()), "start": start,
-            "on": np.asarray(on, INDEX), "ts": np.asarray(ts, INDEX), "n": n}
-
-
-def _corner_uv(k):
-    return (np.array([[0, 0], [1, 0], [1, 1], [0, 1]], REAL) if k == 4
-            else np.array([[0, 0], [1, 0], [0, 1]], REAL))
-
-
-def _side_uv(k, side, t):
-    """(u, v) of side parameter t in [0, 1] on each side (from its first corner)."""
-    t = np.asarray(t, REAL)
-    if k == 4:
-        u = np.choose(side, [t, np.ones_like(t), 1 - t, np.zeros_like(t)])
-        v = np.choose(side, [np.zeros_like(t), t, np.ones_like(t), 1 - t])
-    else:
-        u = np.choose(side, [t, 1 - t, np.zeros_like(t)])
-        v = np.choose(side, [np.zeros_like(t), t, 1 - t])
-    return u, v
+            "on": np.asarray(on, INDEX), "ts": np.asarray(ts, INDEX), "n": n,
+            "corner_point": corner_point, "side_point": side_point,
+            "interior_point": np.flatnonzero(free), "cell_edge": cell_edge,
+            "inner_edges": np.stack([inner_keys // len(i), inner_keys % len(i)], axis=1)}
 
 
 # ============================================================== tessellator
@@ -144,7 +155,8 @@ class AdaptiveTessellator:
     Built once per cage (the live modifier keeps it while the camera moves):
     ``patch_levels(...)`` chooses levels, ``tessellate(levels)`` makes the mesh.
     ``evaluator`` may be any object with the ``LimitEvaluator`` interface
-    (``patch_mesh``, ``base_face``, ``evaluate(face_ids, u, v)``).
+    (``patch_mesh``, ``base_face``, ``evaluate(face_ids, u, v)``); without a
+    ``LimitEvaluator``'s cage state every point goes through ``evaluate``.
     """
 
     def __init__(self, mesh, scheme, *, evaluator=None, **options):
@@ -163,11 +175,9 @@ class AdaptiveTessellator:
             evaluator = LimitEvaluator(mesh, scheme, **options)
         self.evaluator = evaluator
         self.options = options
-        self._fallback = None
-        in_scope = getattr(evaluator, "in_scope", None)
+        self.grids = PatchGrids(evaluator)
+        self._grid_cache = {}          # level -> (patches, their grid positions)
         pm = evaluator.patch_mesh
-        self.in_scope = (np.ones(pm.n_faces, bool) if in_scope is None
-                         else np.asarray(in_scope, bool))
         self.k = 4 if scheme == "catmull_clark" else 3
         sizes = np.diff(pm.face_offsets)
         if len(sizes) and (sizes != self.k).any():
@@ -183,24 +193,6 @@ class AdaptiveTessellator:
         self.ce = pm.corner_edges.reshape(-1, self.k)
         self.first = pm.edges[self.ce, 0] == self.cv   # side runs along its edge's direction
         self._samples = None
-
-    def evaluate(self, faces, u, v, depth):
-        """Limit samples: the exact evaluator on its patches (``in_scope``), the
-        dyadic grid of a uniform ``Refiner`` at ``depth`` on the others."""
-        faces, u, v = np.asarray(faces, INDEX), np.asarray(u, REAL), np.asarray(v, REAL)
-        inside = self.in_scope[faces]
-        if inside.all():
-            return self.evaluator.evaluate(faces, u, v)
-        if self._fallback is None or self._fallback.depth < depth:
-            self._fallback = DyadicLimit(self.patch, self.scheme, max(depth, 2), **self.options)
-        out = types.SimpleNamespace(positions=np.empty((len(faces), 3)),
-                                    normals=np.zeros((len(faces), 3)))
-        for mask, source in ((inside, self.evaluator), (~inside, self._fallback)):
-            if mask.any():
-                got = source.evaluate(faces[mask], u[mask], v[mask])
-                out.positions[mask] = got.positions
-                out.normals[mask] = got.normals
-        return out
 
     @property
     def n_patches(self):
@@ -219,11 +211,8 @@ class AdaptiveTessellator:
             else:
                 uv = np.array([[0, 0], [1, 0], [0, 1], [.5, 0], [.5, .5], [0, .5],
                                [.25, .25], [.5, .25], [.25, .5]], REAL)
-            f = self.n_patches
-            faces = np.repeat(np.arange(f, dtype=INDEX), len(uv))
-            u, v = np.tile(uv[:, 0], f), np.tile(uv[:, 1], f)
-            pos = self.evaluate(faces, u, v, depth=2).positions
-            self._samples = pos.reshape(f, len(uv), 3), uv
+            faces = np.arange(self.n_patches, dtype=INDEX)
+            self._samples = self.grids.positions(faces, uv, "samples"), uv
         return self._samples
 
     def flatness_error(self):
@@ -305,6 +294,35 @@ class AdaptiveTessellator:
 
     def tessellate(self, levels, *, max_faces=None, limit_normals=False):
         """The crack-free PolyMesh for (F,) target levels (from ``patch_levels``)."""
+        levels = self._checked_levels(levels, max_faces)
+        local = levels - self.patch_level                     # levels on the patches
+        layout = self._layout(local)
+        sizes, corner_verts, corner_edges, patch_of_face, rows, ends = self._faces(local, layout)
+        edges = np.empty((layout.n_edges, 2), INDEX)
+        edges[:layout.n_segments] = self._segment_edges(layout)
+        edges[rows] = ends
+        owner, point = self._owners(local, layout)
+        used = owner >= 0
+        if not used.all():                       # loose patch vertices: dropped
+            remap = np.cumsum(used) - 1
+            corner_verts, edges = remap[corner_verts], remap[edges]
+            owner, point = owner[used], point[used]
+        positions, normals = self._vertex_samples(local, owner, point, limit_normals)
+        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(INDEX)
+        base = self.base_face[patch_of_face]
+        out = PolyMesh(positions, offsets, corner_verts, edges=edges, corner_edges=corner_edges,
+                       metadata={"scheme": self.scheme,
+                                 "adaptive_levels": (int(levels.min()), int(levels.max()))
+                                 if len(levels) else (0, 0)},
+                       validate=False)
+        out.face_attributes = {name: np.asarray(values)[base]
+                               for name, values in self.mesh.face_attributes.items()}
+        out.face_attributes["adaptive_level"] = levels[patch_of_face].astype(np.int32)
+        if limit_normals:
+            out.point_attributes["limit_normal"] = normals
+        return out
+
+    def _checked_levels(self, levels, max_faces):
         from .refine import get_face_budget
         levels = np.asarray(levels, INDEX)
         if levels.shape != (self.n_patches,):
@@ -317,26 +335,58 @@ class AdaptiveTessellator:
             raise BudgetError(f"adaptive {self.scheme} would make {predicted:,} faces, "
                               f"over the budget of {budget:,}; lower max_level or raise "
                               f"the pixel tolerance / flatness")
-        k, pm, cv, ce, first = self.k, self.patch, self.cv, self.ce, self.first
-        local = levels - self.patch_level                     # levels on the patches
-        n_p = pm.n_vertices
-        m_edge = np.zeros(pm.n_edges, INDEX)                  # edge level: the finer side
-        np.maximum.at(m_edge, ce.ravel(), np.repeat(local, k))
+        return levels
+
+    def _layout(self, local):
+        """Vertex numbering: patch vertices, then each edge's inner points (at the
+        finer side's level ``m_edge``), then each face's interior points."""
+        k, pm = self.k, self.patch
+        m_edge = np.zeros(pm.n_edges, INDEX)
+        np.maximum.at(m_edge, self.ce.ravel(), np.repeat(local, k))
         edge_count = (1 << m_edge) - 1
-        edge_off = n_p + np.concatenate([[0], np.cumsum(edge_count)[:-1]]).astype(INDEX)
+        edge_off = pm.n_vertices + _starts(edge_count)
         n_side = (1 << local) - 1
         face_count = n_side * n_side if k == 4 else n_side * (n_side - 1) // 2
-        face_off = int(edge_off[-1] + edge_count[-1]) if pm.n_edges else n_p
-        face_off = face_off + np.concatenate([[0], np.cumsum(face_count)[:-1]]).astype(INDEX)
-        n_total = int(face_off[-1] + face_count[-1]) if len(face_count) else n_p
+        first_face = pm.n_vertices + int(edge_count.sum())
+        face_off = first_face + _starts(face_count)
+        # output edges: each patch edge's segments, then each patch's inner grid edges
+        in_face = np.bincount(self.ce.ravel(), minlength=pm.n_edges) > 0
+        seg_count = np.where(in_face, 1 << m_edge, 0)
+        n_segments = int(seg_count.sum())
+        inner_count = _at_level(k, local,
+                                lambda tp, rows: np.full(len(rows), len(tp["inner_edges"])))
+        return types.SimpleNamespace(m_edge=m_edge, edge_count=edge_count, edge_off=edge_off,
+                                     face_off=face_off,
+                                     n_total=first_face + int(face_count.sum()),
+                                     seg_count=seg_count, seg_off=_starts(seg_count),
+                                     n_segments=n_segments,
+                                     face_edge_off=n_segments + _starts(inner_count),
+                                     n_edges=n_segments + int(inner_count.sum()))
 
-        def edge_point(e, along, tf):
-            """Vertex of the point at fine parameter tf (along the side) of edge e."""
-            m = m_edge[e]
-            kk = np.where(along, tf, (1 << m) - tf)
-            return edge_off[e] + kk - 1
+    def _edge_point(self, layout, e, along, tf):
+        """Vertex of the point at fine parameter tf (along the side) of edge e."""
+        kk = np.where(along, tf, (1 << layout.m_edge[e]) - tf)
+        return layout.edge_off[e] + kk - 1
 
-        sizes, corners, origin = [], [], []
+    def _segment_edges(self, layout):
+        """(segments, 2) the output edges along the patch edges, in order along each."""
+        edges = self.patch.edges
+        count = layout.seg_count
+        e = np.repeat(np.arange(len(count)), count)
+        s = np.arange(count.sum()) - np.repeat(layout.seg_off, count)     # segment along e
+
+        def point(e, i):            # the i-th point of edge e (0 and 2^m: its vertices)
+            inner = layout.edge_off[e] + i - 1
+            return np.where(i == 0, edges[e, 0], np.where(i == count[e], edges[e, 1], inner))
+        return np.stack([point(e, s), point(e, s + 1)], axis=1)
+
+    def _faces(self, local, layout):
+        """Faces (sizes, corner vertices, corner edges, patch of each face) and
+        the patches' inner grid edges (their rows, (n, 2) ends): each patch's
+        grid cells, a cell side on a patch edge finer than the patch taking the
+        fine side's extra points as additional corners."""
+        k, cv, ce, first, m_edge = self.k, self.cv, self.ce, self.first, layout.m_edge
+        parts, edge_rows, edge_ends = [], [], []
         for lv in np.unique(local):
             fs = np.flatnonzero(local == lv)
             tp = _template(k, int(lv))
@@ -344,86 +394,128 @@ class AdaptiveTessellator:
             ids = np.empty((len(fs), len(tp["uv"])), INDEX)
             c = tp["corner"] >= 0
             ids[:, c] = cv[fs][:, tp["corner"][c]]
-            s = tp["side"] >= 0
-            side = tp["side"][s]
+            on = tp["side"] >= 0
+            side = tp["side"][on]
             e = ce[fs][:, side]
-            r = 1 << (m_edge[e] - lv)
-            ids[:, s] = edge_point(e, first[fs][:, side], tp["t"][s][None, :] * r)
+            ids[:, on] = self._edge_point(layout, e, first[fs][:, side],
+                                          tp["t"][on][None, :] << (m_edge[e] - lv))
             inner = tp["interior"] >= 0
-            ids[:, inner] = face_off[fs][:, None] + tp["interior"][inner][None, :]
-            # cell sides, expanded with the finer edge's extra points
-            n_cells = len(tp["start"])
+            ids[:, inner] = layout.face_off[fs][:, None] + tp["interior"][inner][None, :]
+            inner_edges = layout.face_edge_off[fs][:, None] + np.arange(len(tp["inner_edges"]))
+            edge_rows.append(inner_edges.ravel())
+            edge_ends.append(ids[:, tp["inner_edges"]].reshape(-1, 2))
+            # cells: corner vertices and edges (inner grid edges; fixed on patch sides)
             start = ids[:, tp["start"]]                          # (Fl, cells, k)
-            on = np.broadcast_to(tp["on"], start.shape)
-            on_side = on >= 0
-            side_index = np.maximum(on, 0)
-            e = np.take_along_axis(np.broadcast_to(ce[fs][:, None, :], start.shape),
-                                   side_index, 2)
-            along = np.take_along_axis(np.broadcast_to(first[fs][:, None, :], start.shape),
-                                       side_index, 2)
-            r = np.where(on_side, 1 << (m_edge[e] - lv), 1)
-            count = r.ravel()
-            flat_start = start.ravel()
-            q = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-            out = np.repeat(flat_start, count)
-            extra = q > 0
-            if extra.any():
-                ts = np.broadcast_to(tp["ts"], start.shape).ravel()
-                tf = np.repeat(ts * count, count)[extra] + q[extra]
-                out[extra] = edge_point(np.repeat(e.ravel(), count)[extra],
-                                        np.repeat(along.ravel(), count)[extra], tf)
-            corners.append(out)
-            sizes.append(r.sum(axis=2).ravel())
-            origin.append(np.repeat(fs, n_cells))
-        sizes = np.concatenate(sizes) if sizes else np.zeros(0, INDEX)
-        corner_verts = np.concatenate(corners) if corners else np.zeros(0, INDEX)
-        patch_of_face = np.concatenate(origin) if origin else np.zeros(0, INDEX)
+            edge = layout.face_edge_off[fs][:, None, None] + tp["cell_edge"]
+            r = np.ones(start.shape, INDEX)                      # points per cell side
+            cell, s = np.nonzero(tp["on"] >= 0)
+            side, t = tp["on"][cell, s], tp["ts"][cell, s]
+            e, along = ce[fs][:, side], first[fs][:, side]
+            r[:, cell, s] = 1 << (m_edge[e] - lv)
+            edge[:, cell, s] = self._segment(layout, e, along, t * r[:, cell, s])
+            plain = (r == 1).all(axis=2)                         # no finer neighbour
+            parts.append((np.full(int(plain.sum()), k, INDEX), start[plain].ravel(),
+                          edge[plain].ravel(), fs[np.nonzero(plain)[0]]))
+            rows, cells = np.nonzero(~plain)
+            if len(rows):
+                pick = tp["on"][cells]
+                e = np.take_along_axis(ce[fs[rows]], np.maximum(pick, 0), 1)
+                along = np.take_along_axis(first[fs[rows]], np.maximum(pick, 0), 1)
+                parts.append((*self._transition(layout, start[rows, cells], e, along,
+                                                tp["ts"][cells], r[rows, cells],
+                                                edge[rows, cells]), fs[rows]))
+        faces = [np.concatenate(x) for x in zip(*parts)] if parts else [np.zeros(0, INDEX)] * 4
+        edges = [np.concatenate(x) for x in (edge_rows, edge_ends)] if edge_rows else \
+            [np.zeros(0, INDEX), np.zeros((0, 2), INDEX)]
+        return (*faces, *edges)
 
-        # parameters of every vertex: patch vertices from one incident corner,
-        # edge points from one incident side, interior points from their face
-        face_id = np.empty(n_total, INDEX)
-        uv = np.empty((n_total, 2), REAL)
-        used = np.zeros(n_total, bool)
-        flat_cv = cv.ravel()
-        vertex, at = np.unique(flat_cv, return_index=True)
-        face_id[vertex], uv[vertex] = at // k, _corner_uv(k)[at % k]
-        used[vertex] = True
-        edges_with, at = np.unique(ce.ravel(), return_index=True)
-        count = edge_count[edges_with]
-        e = np.repeat(edges_with, count)
-        kk = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 1
+    def _segment(self, layout, e, along, tf):
+        """The output edge from fine parameter tf to tf + 1 (along the side) of edge e."""
+        return layout.seg_off[e] + np.where(along, tf, (1 << layout.m_edge[e]) - 1 - tf)
+
+    def _transition(self, layout, start, e, along, ts, r, edge):
+        """Sizes, corner vertices and corner edges of transition cells (n, k):
+        a cell side on a patch side gets the r - 1 finer points of edge e after
+        its start, and the side's r segments as edges."""
+        count = r.ravel()
+        q = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        rep = np.repeat(np.arange(len(count)), count)
+        corners, edges = start.ravel()[rep], edge.ravel()[rep]
+        e, along = e.ravel()[rep], along.ravel()[rep]
+        tf = (ts * r).ravel()[rep] + q               # fine parameter along the patch side
+        extra = q > 0
+        corners[extra] = self._edge_point(layout, e[extra], along[extra], tf[extra])
+        edges[extra] = self._segment(layout, e[extra], along[extra], tf[extra])
+        return r.sum(axis=1), corners, edges
+
+    def _owners(self, local, layout):
+        """(n_total,) the patch each vertex is evaluated on (-1: a loose patch
+        vertex) and its point in that patch's grid template: patch vertices
+        from one incident corner, edge points from a side at the edge's level,
+        interior points from their face."""
+        k, ce, m_edge = self.k, self.ce, layout.m_edge
+        owner = np.full(layout.n_total, -1, INDEX)
+        point = np.zeros(layout.n_total, INDEX)
+        vertex, at = np.unique(self.cv.ravel(), return_index=True)
+        owner[vertex] = at // k
+        point[vertex] = _at_level(k, local[at // k],
+                                  lambda tp, rows: tp["corner_point"][at[rows] % k])
+        fine = np.flatnonzero((local[:, None] == m_edge[ce]).ravel())   # sides at the edge level
+        edges, at = np.unique(ce.ravel()[fine], return_index=True)
+        at = fine[at]
+        count = layout.edge_count[edges]
         f, sd = np.repeat(at // k, count), np.repeat(at % k, count)
-        tf = np.where(first[f, sd], kk, (1 << m_edge[e]) - kk)
-        u, v = _side_uv(k, sd, tf / (1 << m_edge[e]))
-        rows = edge_off[e] + kk - 1
-        face_id[rows], uv[rows, 0], uv[rows, 1], used[rows] = f, u, v, True
+        e = np.repeat(edges, count)
+        kk = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 1
+        tf = np.where(self.first[f, sd], kk, (1 << m_edge[e]) - kk)
+        rows = layout.edge_off[e] + kk - 1
+        owner[rows] = f
+        point[rows] = _at_level(k, local[f], lambda tp, pick: tp["side_point"][sd[pick], tf[pick]])
         for lv in np.unique(local):
             tp = _template(k, int(lv))
             fs = np.flatnonzero(local == lv)
-            inner = tp["interior"] >= 0
-            rows = (face_off[fs][:, None] + tp["interior"][inner][None, :]).ravel()
-            face_id[rows] = np.repeat(fs, int(inner.sum()))
-            uv[rows] = np.tile(tp["uv"][inner], (len(fs), 1))
-            used[rows] = True
-        if not used.all():                       # loose patch vertices: dropped
-            remap = np.cumsum(used) - 1
-            corner_verts = remap[corner_verts]
-            face_id, uv = face_id[used], uv[used]
-        depth = int(local.max()) if len(local) else 0
-        sample = self.evaluate(face_id, uv[:, 0], uv[:, 1], depth=depth)
-        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(INDEX)
-        base = self.base_face[patch_of_face]
-        out = PolyMesh(np.asarray(sample.positions, REAL), offsets, corner_verts,
-                       metadata={"scheme": self.scheme,
-                                 "adaptive_levels": (int(levels.min()), int(levels.max()))
-                                 if len(levels) else (0, 0)},
-                       validate=False)
-        out.face_attributes = {name: np.asarray(values)[base]
-                               for name, values in self.mesh.face_attributes.items()}
-        out.face_attributes["adaptive_level"] = levels[patch_of_face].astype(np.int32)
+            rows = (layout.face_off[fs][:, None] + np.arange(tp["n_interior"])).ravel()
+            owner[rows] = np.repeat(fs, tp["n_interior"])
+            point[rows] = np.tile(tp["interior_point"], len(fs))
+        return owner, point
+
+    def _vertex_samples(self, local, owner, point, limit_normals):
+        """Positions (and with ``limit_normals`` the evaluator's normals) of the
+        vertices at template points ``point`` of patches ``owner``."""
         if limit_normals:
-            out.point_attributes["limit_normal"] = np.asarray(sample.normals, REAL)
-        return out
+            uv = np.empty((len(owner), 2))
+            uv[:] = _at_level(self.k, local[owner], lambda tp, rows: tp["uv"][point[rows]])
+            sample = self.evaluator.evaluate(owner, uv[:, 0], uv[:, 1])
+            return np.asarray(sample.positions, REAL), np.asarray(sample.normals, REAL)
+        level = local[owner]
+        positions = np.empty((len(owner), 3))
+        rank = np.zeros(self.n_patches, INDEX)
+        owns = np.zeros(self.n_patches, bool)
+        owns[owner] = True
+        needed = {int(lv): np.flatnonzero(owns & (local == lv)) for lv in np.unique(local[owns])}
+        for lv, block in self._patch_grids(needed).items():
+            rank[needed[lv]] = np.arange(len(needed[lv]))
+            rows = np.flatnonzero(level == lv)
+            positions[rows] = block[rank[owner[rows]], point[rows]]
+        return positions, None
+
+    def _patch_grids(self, needed):
+        """{level: (len(faces), P, 3)} limit positions of the grids of the patches
+        ``needed[level]`` (sorted). Grids of the previous call are reused (a camera
+        move changes the levels of a few patches only)."""
+        grids = {}
+        for lv, faces in needed.items():
+            uv = _template(self.k, lv)["uv"]
+            old_faces, old_grid = self._grid_cache.get(lv, (np.zeros(0, INDEX), None))
+            have = np.isin(faces, old_faces)
+            grid = np.empty((len(faces), len(uv), 3))
+            if have.any():
+                grid[have] = old_grid[np.searchsorted(old_faces, faces[have])]
+            if not have.all():
+                grid[~have] = self.grids.positions(faces[~have], uv, ("level", lv))
+            grids[lv] = grid
+        self._grid_cache = {lv: (needed[lv], grid) for lv, grid in grids.items()}
+        return grids
 
 
 def adaptive_subdivide(mesh, scheme, *, max_level=6, flatness=None, camera=None,
@@ -447,75 +539,140 @@ def adaptive_subdivide(mesh, scheme, *, max_level=6, flatness=None, camera=None,
     return tess.tessellate(levels, max_faces=max_faces, limit_normals=limit_normals)
 
 
-# ================================================================ fallback
-class DyadicLimit:
-    """Limit points at the dyadic parameters k / 2^depth of every patch of
-    ``patch_mesh``: a ``Refiner(patch_mesh, scheme, depth, limit=True)`` whose
-    grid per patch is tracked through the levels by topology (vertex points
-    keep their index, then edge points, then face points: splits.py). The
-    fallback for patches the exact evaluator does not cover (boundaries,
-    sharp creases, darts, valence 2); it costs a uniform refinement."""
+# ============================================================ bulk evaluation
+class PatchGrids:
+    """Limit positions of many patches at one shared set of parameters.
 
-    def __init__(self, patch_mesh, scheme, depth, **options):
-        self.k = 4 if scheme == "catmull_clark" else 3
-        self.patch_mesh = patch_mesh
-        self.depth = depth
-        refiner = Refiner(self.patch_mesh, scheme, depth, limit=True, **options)
-        self.points = refiner.evaluate(self.patch_mesh.positions)
-        cv = self.patch_mesh.corner_verts.reshape(-1, self.k)
-        grid = -np.ones((len(cv), 2, 2), INDEX)
-        grid[:, 0, 0], grid[:, 1, 0] = cv[:, 0], cv[:, 1]
-        if self.k == 4:
-            grid[:, 1, 1], grid[:, 0, 1] = cv[:, 2], cv[:, 3]
-        else:
-            grid[:, 0, 1] = cv[:, 2]
-        levels = refiner.parent_levels
-        for level in levels:
-            grid = self._refine(grid, level.topology)
-        self.grid = grid
+    Patches of one kind share one weight matrix (parameters x control points),
+    applied to all their control points with one matrix product: the
+    evaluator's own formulas (``evaluate.py``, ``stam.py``) -- the regular
+    B-spline / box-spline basis, ghosted boundary patches, Stam's
+    extraordinary patches. Patches that need local refinement take the
+    evaluator's refinement step and recurse on their children (``_refined``),
+    at most MAX_DESCENT times (``_pending``). An evaluator without a
+    ``LimitEvaluator``'s cage state goes through ``evaluator.evaluate``.
+    """
 
-    def _refine(self, grid, topo):
-        f, m = grid.shape[0], grid.shape[1] - 1
-        n, e = topo.n_vertices, topo.n_edges
-        mesh = types.SimpleNamespace(edges=topo.edges, n_vertices=n)
-        lookup = lambda a, b: PolyMesh.edge_index(mesh, np.stack([a, b], -1).reshape(-1, 2)).reshape(a.shape)  # noqa: E731
-        out = -np.ones((f, 2 * m + 1, 2 * m + 1), INDEX)
-        out[:, ::2, ::2] = grid
-        a, b, c = grid[:, :-1, :], grid[:, 1:, :], grid[:, :, 1:]
-        ok = (a >= 0) & (b >= 0)
-        out[:, 1::2, ::2] = np.where(ok, n + lookup(np.maximum(a, 0), np.maximum(b, 0)), -1)
-        a2 = grid[:, :, :-1]
-        ok = (a2 >= 0) & (c >= 0)
-        out[:, ::2, 1::2] = np.where(ok, n + lookup(np.maximum(a2, 0), np.maximum(c, 0)), -1)
-        p, q, r = grid[:, :-1, :-1], grid[:, 1:, :-1], grid[:, :-1, 1:]
-        if self.k == 4:
-            # the face with the directed edge p -> q (two faces can share two
-            # edges at a valence-2 vertex, so edge pairs are ambiguous)
-            cv = topo.corner_verts
-            nxt = np.roll(np.arange(len(cv)), -1)
-            ends = topo.face_offsets[1:] - 1
-            nxt[ends] = topo.face_offsets[:-1]
-            keys = cv * n + cv[nxt]
-            order = np.argsort(keys)
-            at = order[np.searchsorted(keys, (p * n + q).ravel(), sorter=order)]
-            common = topo.corner_faces[at].reshape(p.shape)
-            out[:, 1::2, 1::2] = n + e + common
-        else:
-            ok = (q >= 0) & (r >= 0)
-            out[:, 1::2, 1::2] = np.where(ok, n + lookup(np.maximum(q, 0), np.maximum(r, 0)), -1)
+    def __init__(self, evaluator):
+        self.evaluator = evaluator
+        self.state = getattr(evaluator, "_base", None)
+        self.rules = getattr(evaluator, "rules", None)
+        self.bulk = self.state is not None and self.rules is not None
+        self.descend = getattr(evaluator, "_descend", None)
+        self._weights = {}            # (parameter key, patch kind) -> (P, K)
+
+    def positions(self, faces, uv, key):
+        """(len(faces), P, 3) limit positions at parameters ``uv`` (P, 2), the
+        same on every patch; ``key`` names ``uv`` for the weight cache."""
+        faces = np.asarray(faces, INDEX)
+        if not self.bulk:
+            return self._evaluate(faces, uv)
+        return self._on_state(self.state, faces, uv, key, (faces, uv), 0)
+
+    def _on_state(self, state, faces, uv, key, origin, depth):
+        """Positions on the patches ``faces`` of ``state`` (the cage level or a
+        local refinement of it, ``depth`` steps down); ``origin``: the cage
+        patches and parameters of the same points."""
+        out = np.empty((len(faces), len(uv), 3))
+        for kind, rows, control in self._groups(state, faces):
+            if kind is not None:
+                out[rows] = self._weights_for(key, uv, kind) @ control
+            elif self.descend is not None and depth < MAX_DESCENT:
+                out[rows] = self._refined(state, faces[rows], uv, key,
+                                          (origin[0][rows], origin[1]), depth)
+            else:
+                out[rows] = self._pending(origin[0][rows], origin[1])
         return out
 
-    def evaluate(self, face_ids, u, v):
-        scale = 1 << self.depth
-        i, j = np.rint(np.asarray(u) * scale), np.rint(np.asarray(v) * scale)
-        if not (np.allclose(i, np.asarray(u) * scale, atol=1e-9)
-                and np.allclose(j, np.asarray(v) * scale, atol=1e-9)):
-            raise OptionError(f"parameters not dyadic at depth {self.depth}")
-        ids = self.grid[np.asarray(face_ids), i.astype(INDEX), j.astype(INDEX)]
-        pos = self.points[ids]
-        zeros = np.zeros_like(pos)
-        return types.SimpleNamespace(positions=pos, du=zeros, dv=zeros, normals=zeros)
+    def _pending(self, faces, uv):
+        """Points still in refined patches after MAX_DESCENT steps: at a corner of
+        the cage patch (a vertex that never gets a patch) the exact limit
+        position from the masks (``subdivide(..., limit=True)``'s), elsewhere
+        ``evaluator.evaluate``."""
+        out = np.empty((len(faces), len(uv), 3))
+        match = (uv[:, None, :] == self.rules.CORNER_PARAMS[None]).all(axis=2)
+        at_corner = match.any(axis=1)
+        if at_corner.any():
+            topology = self.state.level.topology
+            corner = topology.face_offsets[faces][:, None] + np.argmax(match[at_corner], axis=1)
+            limit = self.state.limit_positions(self.evaluator.options)
+            out[:, at_corner] = limit[topology.corner_verts[corner]]
+        if not at_corner.all():
+            out[:, ~at_corner] = self._evaluate(faces, uv[~at_corner])
+        return out
 
+    def _refined(self, state, faces, uv, key, origin, depth):
+        """Patches that need local refinement: the evaluator's own refinement
+        step around them, then each child's share of ``uv`` on the child patch."""
+        rules = self.rules
+        child = rules.which_child(uv)
+        kids = np.unique(child)
+        first_of = [int(np.flatnonzero(child == b)[0]) for b in kids]
+        p = np.tile(uv[first_of], (len(faces), 1))        # one point per (patch, child)
+        jac = np.broadcast_to(np.eye(2), (len(p), 2, 2)).copy()
+        sub, sub_faces, _p, _jac = self.descend(state, np.repeat(faces, len(kids)), p, jac)
+        sub_faces = np.asarray(sub_faces, INDEX).reshape(len(faces), len(kids))
+        out = np.empty((len(faces), len(uv), 3))
+        for column, b in enumerate(kids):
+            cols = np.flatnonzero(child == b)
+            t = uv[cols] @ rules.CHILD_M[b].T + rules.CHILD_O[b]
+            out[:, cols] = self._on_state(sub, sub_faces[:, column], t, (key, int(b)),
+                                          (origin[0], origin[1][cols]), depth + 1)
+        return out
+
+    def _evaluate(self, faces, uv):
+        sample = self.evaluator.evaluate(np.repeat(faces, len(uv)), np.tile(uv[:, 0], len(faces)),
+                                         np.tile(uv[:, 1], len(faces)))
+        return np.asarray(sample.positions, REAL).reshape(len(faces), len(uv), 3)
+
+    def _groups(self, state, faces):
+        """(kind, rows of ``faces``, control points) per patch kind; kind None:
+        patches that need local refinement."""
+        from .evaluate import BOUNDARY, EXTRAORDINARY, REGULAR
+        rules = self.rules
+        kind = state.kind[faces]
+        rows = np.flatnonzero(kind == REGULAR)
+        if len(rows):
+            yield ("regular",), rows, state.control(faces[rows], 0, rules.regular, rules)
+        boundary = np.flatnonzero(kind == BOUNDARY)
+        corner = state.boundary_corner[faces[boundary]]
+        for r in np.unique(corner):
+            rows = boundary[corner == r]
+            yield ("boundary", int(r)), rows, rules.boundary_control(
+                state.level.topology, state.positions, faces[rows], r, state.sharp_e)
+        odd = np.flatnonzero(kind == EXTRAORDINARY)
+        valence = state.valence[faces[odd]]
+        for n in np.unique(valence):
+            rows = odd[valence == n]
+            corner = state.ev_corner[faces[rows]]
+            control = state.control(faces[rows], corner, n, rules)   # seen from the corner
+            for r in np.unique(corner):
+                yield ("stam", int(n), int(r)), rows[corner == r], control[corner == r]
+        rest = np.flatnonzero(~np.isin(kind, (REGULAR, BOUNDARY, EXTRAORDINARY)))
+        if len(rest):
+            yield None, rest, None
+
+    def _weights_for(self, key, uv, kind):
+        if (key, kind) not in self._weights:
+            rules, options = self.rules, self.evaluator.options
+            if kind[0] == "regular":
+                weights = rules.basis(uv, options)[0]
+            elif kind[0] == "boundary":
+                r = kind[1]
+                weights = rules.basis(uv @ rules.ROT_M[r].T + rules.ROT_O[r], options)[0]
+            else:
+                weights = self._stam_weights(uv, *kind[1:])
+            self._weights[key, kind] = weights
+        return self._weights[key, kind]
+
+    def _stam_weights(self, uv, n, r):
+        """(P, K) weights on the 2N + 8 / N + 6 control points seen from the
+        extraordinary corner r (Stam's evaluation: stam.stam_weights)."""
+        from .stam import eigenstructure, stam_weights
+        rules, options = self.rules, self.evaluator.options
+        eig = eigenstructure(self.evaluator.scheme_name, n, options)
+        q = uv @ rules.ROT_M[r].T + rules.ROT_O[r]
+        return stam_weights(rules, eig, q, options)[0]
 
 
 # ==================================================================== camera
@@ -591,6 +748,23 @@ def _log_level(ratio, base):
         level = np.ceil(np.log(np.maximum(ratio, 1.0)) / np.log(base) - 1e-9)
     level = np.where(np.isfinite(level), level, MAX_LEVEL)
     return np.clip(level, 0, MAX_LEVEL).astype(INDEX)
+
+
+def _starts(counts):
+    """Exclusive prefix sums: where each block of ``counts`` starts."""
+    return np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(INDEX)
+
+
+def _at_level(k, levels, values):
+    """``values(template, rows)`` for the rows at each level of ``levels``, in row order."""
+    out = np.zeros(0, INDEX)
+    for lv in np.unique(levels):
+        rows = np.flatnonzero(levels == lv)
+        got = values(_template(k, int(lv)), rows)
+        if len(out) != len(levels):
+            out = np.empty((len(levels),) + got.shape[1:], got.dtype)
+        out[rows] = got
+    return out
 
 
 def _check_level(level):

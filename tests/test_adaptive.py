@@ -7,9 +7,7 @@ vertices, with mixed levels present; every vertex lies on the limit surface
 since all parameters are dyadic); uniform targets give exactly the uniform
 limit vertex set; near faces are refined more than far ones.
 
-The evaluator is ``schemes.evaluate.LimitEvaluator`` when it exists, else the
-stand-in ``DyadicLimitEvaluator`` below (a ``Refiner(..., limit=True)`` at a
-fixed depth, read at dyadic parameters).
+The evaluator is ``schemes.evaluate.LimitEvaluator``.
 """
 
 import types
@@ -18,8 +16,8 @@ import numpy as np
 import pytest
 
 import schemes
-from schemes.adaptive import (AdaptiveTessellator, DyadicLimit, adaptive_subdivide,
-                              camera_pixel_size)
+from schemes.adaptive import AdaptiveTessellator, adaptive_subdivide, camera_pixel_size
+from schemes.evaluate import LimitEvaluator
 from schemes.mesh import INDEX
 from schemes.triangulate import triangulate
 
@@ -30,34 +28,9 @@ def cKDTree(points):
     return pytest.importorskip("scipy.spatial").cKDTree(points)
 from meshes import cube, open_grid, suzanne, torus_grid
 
-try:
-    from schemes.evaluate import LimitEvaluator
-except ImportError:      # evaluate.py not there yet
-    LimitEvaluator = None
 
-
-# ================================================================ stand-in
-class DyadicLimitEvaluator(DyadicLimit):
-    """LimitEvaluator's interface, exact at parameters k / 2^depth only (the
-    stand-in used while schemes/evaluate.py did not exist)."""
-
-    def __init__(self, mesh, scheme, depth=6, **options):
-        k = 4 if scheme == "catmull_clark" else 3
-        if k == 4 and not (mesh.face_sizes == 4).all():
-            refiner = schemes.Refiner(mesh, scheme, 1, **options)
-            patch_mesh = refiner.result()
-            self.base_face = refiner.level.origin("face")
-        else:
-            patch_mesh = triangulate(mesh) if k == 3 else mesh
-            self.base_face = (np.arange(mesh.n_faces) if patch_mesh is mesh else
-                              np.repeat(np.arange(mesh.n_faces), mesh.face_sizes - 2))
-        super().__init__(patch_mesh, scheme, depth, **options)
-
-
-def evaluator_for(mesh, scheme, depth=6, **options):
-    if LimitEvaluator is not None:
-        return LimitEvaluator(mesh, scheme, **options)
-    return DyadicLimitEvaluator(mesh, scheme, depth, **options)
+def evaluator_for(mesh, scheme, **options):
+    return LimitEvaluator(mesh, scheme, **options)
 
 
 # ================================================================= helpers
@@ -115,6 +88,21 @@ def assert_crack_free(result, source):
     a, b = result.corner_verts, result.corner_verts[nxt]
     directed = a * result.n_vertices + b
     assert len(np.unique(directed)) == len(directed)
+    assert_edges_match_corners(result)
+
+
+def assert_edges_match_corners(result):
+    """Each edge once, and each corner's edge joins it to the next corner of its
+    face: the same edges as ``build_edges`` makes from the faces."""
+    from schemes.mesh import build_edges
+    expected, _ = build_edges(result.face_offsets, result.corner_verts, result.n_vertices)
+    ours = np.sort(result.edges, axis=1)
+    assert len(np.unique(ours, axis=0)) == len(ours) == len(expected)
+    assert np.array_equal(np.unique(ours, axis=0), expected)
+    nxt = np.roll(np.arange(result.n_corners), -1)
+    nxt[result.face_offsets[1:] - 1] = result.face_offsets[:-1]
+    pairs = np.sort(np.stack([result.corner_verts, result.corner_verts[nxt]], axis=1), axis=1)
+    assert np.array_equal(ours[result.corner_edges], pairs)
 
 
 def assert_on_uniform_limit(result, mesh, scheme, level, tol=1e-9):
@@ -133,7 +121,7 @@ SCHEME_MESHES = [("catmull_clark", cube), ("catmull_clark", suzanne),
 @pytest.mark.parametrize("level", [1, 2, 3])
 def test_uniform_targets_give_the_uniform_limit_vertices(scheme, make, level):
     mesh = make()
-    ev = evaluator_for(mesh, scheme, depth=3)
+    ev = evaluator_for(mesh, scheme)
     for kwargs in ({}, {"flatness": 0.0}):
         result = adaptive_subdivide(mesh, scheme, max_level=level, evaluator=ev, **kwargs)
         uniform = schemes.subdivide(mesh, scheme, level, limit=True)
@@ -152,7 +140,7 @@ LOD_MESHES = [("catmull_clark", suzanne), ("catmull_clark", lambda: torus_grid(2
 @pytest.mark.parametrize("scheme,make", LOD_MESHES)
 def test_camera_gives_mixed_levels_without_cracks(scheme, make):
     mesh = make()
-    ev = evaluator_for(mesh, scheme, depth=5)
+    ev = evaluator_for(mesh, scheme)
     cam = camera((2.2, 0.3, 1.2), (0.6, 0.0, 0.0))
     tess = AdaptiveTessellator(mesh, scheme, evaluator=ev)
     levels = tess.patch_levels(max_level=5, camera=cam, pixel_tolerance=4.0)
@@ -166,7 +154,7 @@ def test_camera_gives_mixed_levels_without_cracks(scheme, make):
 @pytest.mark.parametrize("scheme,make", SCHEME_MESHES[:3:2])
 def test_unbalanced_jumps_are_still_crack_free(scheme, make):
     mesh = make()
-    ev = evaluator_for(mesh, scheme, depth=4)
+    ev = evaluator_for(mesh, scheme)
     tess = AdaptiveTessellator(mesh, scheme, evaluator=ev)
     rng = np.random.default_rng(1)
     levels = rng.integers(tess.patch_level, 5, tess.n_patches)
@@ -186,7 +174,7 @@ def test_unbalanced_jumps_are_still_crack_free(scheme, make):
 
 def test_near_faces_are_refined_more_than_far_ones():
     mesh = torus_grid(24, 12)
-    ev = evaluator_for(mesh, "catmull_clark", depth=5)
+    ev = evaluator_for(mesh, "catmull_clark")
     tess = AdaptiveTessellator(mesh, "catmull_clark", evaluator=ev)
     eye = np.array([3.0, 0.0, 0.8])
     cam = camera(eye, (1.0, 0.0, 0.0))
@@ -206,12 +194,12 @@ def test_near_faces_are_refined_more_than_far_ones():
 def test_flatness_refines_curved_patches_only():
     # a planar grid stays at the lowest level, however fine the tolerance
     flat = open_grid(6, 5, bump=0.0)
-    ev = evaluator_for(flat, "catmull_clark", depth=4)
+    ev = evaluator_for(flat, "catmull_clark")
     levels = AdaptiveTessellator(flat, "catmull_clark", evaluator=ev).patch_levels(
         max_level=4, flatness=1e-6)
     assert (levels == 0).all()
     mesh = suzanne()
-    ev = evaluator_for(mesh, "catmull_clark", depth=5)
+    ev = evaluator_for(mesh, "catmull_clark")
     tess = AdaptiveTessellator(mesh, "catmull_clark", evaluator=ev)
     counts = []
     for tol in (1e-2, 1e-3, 1e-4):
@@ -226,7 +214,7 @@ def test_flatness_refines_curved_patches_only():
 
 def test_flatness_and_camera_take_the_smaller_level():
     mesh = suzanne()
-    ev = evaluator_for(mesh, "catmull_clark", depth=4)
+    ev = evaluator_for(mesh, "catmull_clark")
     tess = AdaptiveTessellator(mesh, "catmull_clark", evaluator=ev)
     cam = camera((0, -3, 0.5))
     a = tess.patch_levels(max_level=4, camera=cam, balance=False)
@@ -237,7 +225,7 @@ def test_flatness_and_camera_take_the_smaller_level():
 
 def test_corners_of_patches_equal_the_uniform_limit():
     mesh = suzanne()
-    ev = evaluator_for(mesh, "catmull_clark", depth=3)
+    ev = evaluator_for(mesh, "catmull_clark")
     result = adaptive_subdivide(mesh, "catmull_clark", max_level=3, evaluator=ev,
                                 camera=camera((0, -4, 0)), pixel_tolerance=8.0)
     level1 = schemes.subdivide(mesh, "catmull_clark", 1, limit=True)
@@ -266,7 +254,7 @@ def test_camera_size_behind_and_offscreen():
 def test_face_attributes_follow_the_base_face():
     mesh = cube()
     mesh.face_attributes["material_index"] = np.arange(6, dtype=np.int32)
-    ev = evaluator_for(mesh, "catmull_clark", depth=3)
+    ev = evaluator_for(mesh, "catmull_clark")
     result = adaptive_subdivide(mesh, "catmull_clark", max_level=2, evaluator=ev)
     assert np.array_equal(np.bincount(result.face_attributes["material_index"]),
                           [16] * 6)
@@ -276,7 +264,7 @@ def test_refusals():
     mesh = cube()
     with pytest.raises(schemes.OptionError):
         adaptive_subdivide(mesh, "butterfly")
-    ev = evaluator_for(mesh, "catmull_clark", depth=3)
+    ev = evaluator_for(mesh, "catmull_clark")
     with pytest.raises(schemes.BudgetError):
         adaptive_subdivide(mesh, "catmull_clark", max_level=3, evaluator=ev, max_faces=100)
     with pytest.raises(schemes.OptionError):
@@ -284,15 +272,84 @@ def test_refusals():
     with pytest.raises(schemes.OptionError):
         adaptive_subdivide(mesh, "catmull_clark", evaluator=ev, camera=camera((0, -4, 0)),
                            pixel_tolerance=0)
-    ev = evaluator_for(suzanne(), "catmull_clark", depth=2)
+    ev = evaluator_for(suzanne(), "catmull_clark")
     with pytest.raises(schemes.OptionError):        # Suzanne's patches are level 1
         adaptive_subdivide(suzanne(), "catmull_clark", max_level=0, evaluator=ev)
 
 
-@pytest.mark.skipif(LimitEvaluator is None, reason="schemes/evaluate.py not there yet")
 def test_real_evaluator_is_the_default():
     mesh = suzanne()
     result = adaptive_subdivide(mesh, "catmull_clark", max_level=3,
                                 camera=camera((0, -4, 0)), pixel_tolerance=4.0)
     assert_crack_free(result, mesh)
     assert_on_uniform_limit(result, mesh, "catmull_clark", 3, tol=1e-6)
+
+
+# ======================================================= bulk grids, caching
+def creased(mesh):
+    """Semi-sharp creases (sharpness 7: more local refinement steps than the
+    bulk path takes) on every third edge."""
+    mesh.edge_creases[::3] = 0.7
+    return mesh
+
+
+GRID_MESHES = [("catmull_clark", suzanne), ("catmull_clark", cube),
+               ("catmull_clark", lambda: creased(torus_grid(12, 8))),
+               ("loop", lambda: triangulate(suzanne())),
+               ("loop", lambda: triangulate(torus_grid(12, 8))),
+               ("loop", lambda: creased(triangulate(cube())))]
+
+
+@pytest.mark.parametrize("scheme,make", GRID_MESHES)
+def test_bulk_grids_equal_the_evaluator(scheme, make):
+    """Every patch kind (regular, boundary, extraordinary, refined) in bulk
+    gives the evaluator's own limit points."""
+    mesh = make()
+    ev = evaluator_for(mesh, scheme)
+    tess = AdaptiveTessellator(mesh, scheme, evaluator=ev)
+    faces = np.arange(tess.n_patches)
+    for level in (0, 1, 3):
+        grid = np.ones((17, 17), bool) if tess.k == 4 else np.tri(17, dtype=bool)[::-1]
+        uv = np.argwhere(grid[::1 << (4 - level), ::1 << (4 - level)]) / (1 << level)
+        ours = tess.grids.positions(faces, uv, ("test", level))
+        theirs = ev.evaluate(np.repeat(faces, len(uv)), np.tile(uv[:, 0], len(faces)),
+                             np.tile(uv[:, 1], len(faces))).positions
+        assert np.abs(ours.reshape(-1, 3) - theirs).max() < 1e-10
+
+
+@pytest.mark.parametrize("scheme,make", LOD_MESHES[1:3])
+def test_reused_grids_give_the_fresh_result(scheme, make):
+    """A camera move re-tessellates with the previous grids where levels stay."""
+    mesh = make()
+    ev = evaluator_for(mesh, scheme)
+    tess = AdaptiveTessellator(mesh, scheme, evaluator=ev)
+    near, far = (tess.patch_levels(max_level=4, camera=camera(eye, (0.6, 0, 0)),
+                                   pixel_tolerance=4.0)
+                 for eye in ((2.2, 0.3, 1.2), (3.5, 0.3, 1.2)))
+    assert (near != far).any() and (near == far).any()
+    tess.tessellate(near)
+    moved = tess.tessellate(far)
+    fresh = AdaptiveTessellator(mesh, scheme, evaluator=ev).tessellate(far)
+    for name in ("face_offsets", "corner_verts", "edges", "corner_edges"):
+        assert np.array_equal(getattr(moved, name), getattr(fresh, name)), name
+    assert np.abs(moved.positions - fresh.positions).max() < 1e-12
+    assert_crack_free(moved, mesh)
+
+
+def test_limit_normals_and_a_plain_evaluator():
+    """``limit_normals`` evaluates through the evaluator; an evaluator with only
+    the public interface gives the same mesh."""
+    mesh = suzanne()
+    ev = evaluator_for(mesh, "catmull_clark")
+    cam = camera((0, -4, 0))
+    bulk = adaptive_subdivide(mesh, "catmull_clark", max_level=3, evaluator=ev, camera=cam)
+    plain = types.SimpleNamespace(patch_mesh=ev.patch_mesh, base_face=ev.base_face,
+                                  patch_level=ev.patch_level, evaluate=ev.evaluate)
+    for kwargs in ({"evaluator": plain}, {"evaluator": ev, "limit_normals": True}):
+        other = adaptive_subdivide(mesh, "catmull_clark", max_level=3, camera=cam, **kwargs)
+        assert np.array_equal(other.corner_verts, bulk.corner_verts)
+        assert np.abs(other.positions - bulk.positions).max() < 1e-10
+    normals = other.point_attributes["limit_normal"]
+    length = np.linalg.norm(normals, axis=1)
+    assert np.isfinite(length).mean() > 0.99
+    assert np.allclose(length[np.isfinite(length)], 1.0)

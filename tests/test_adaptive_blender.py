@@ -2,14 +2,10 @@
 
 The operator makes a watertight mixed-level mesh; a nearer camera makes more
 faces; the live modifier with ``use_adaptive`` follows a camera move (and does
-not loop). The limit evaluator is the extension's ``schemes.evaluate`` when it
-exists, else the tests' stand-in (test_adaptive.DyadicLimitEvaluator) is put
-in its place.
+not loop). The limit evaluator is the extension's ``schemes.evaluate``.
 """
 
 import importlib
-import sys
-import types
 
 import numpy as np
 import pytest
@@ -21,15 +17,6 @@ pytestmark = pytest.mark.blender
 
 @pytest.fixture
 def addon(installed_extension, empty_scene):
-    name = f"{installed_extension}.schemes.evaluate"
-    try:
-        importlib.import_module(name)
-    except ImportError:
-        from test_adaptive import DyadicLimitEvaluator
-        module = types.ModuleType(name)
-        module.LimitEvaluator = lambda mesh, scheme, **options: DyadicLimitEvaluator(
-            mesh, scheme, 5, **options)
-        sys.modules[name] = module
     return installed_extension
 
 
