@@ -39,7 +39,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
 
 from .. import schemes
 from .mesh_io import (bmesh_to_polymesh, mesh_to_polymesh, polymesh_to_mesh,
-                      vertex_groups_of, write_vertex_groups)
+                      read_vertex_groups, vertex_groups_of, write_vertex_groups)
 from .object_subdivide import (BOUNDARY_ITEMS, CONFIRM_FACES, SCHEME_ITEMS,
                                UV_SMOOTH_ITEMS, scheme_label)
 
@@ -411,16 +411,10 @@ def shape_key_positions(cage):
 
 
 def _vertex_group_weights(cage, name, n):
-    group = cage.vertex_groups.get(name)
-    weights = np.zeros(n)
-    if group is None:
-        return weights
-    index = group.index
-    for vertex in cage.data.vertices:
-        for element in vertex.groups:
-            if element.group == index:
-                weights[vertex.index] = element.weight
-    return weights
+    """(n,) weights of vertex group ``name`` of the cage, 0 for non-members
+    (how a shape key's vertex group scales it); zeros if there is no such group."""
+    weights = read_vertex_groups(cage).get(name)
+    return np.zeros(n) if weights is None else np.nan_to_num(weights, nan=0.0)
 
 
 # ================================================================== update

@@ -400,6 +400,12 @@ def test_shape_keys_are_mixed_like_blender(live):
     bpy.context.view_layer.update()
     ours, theirs = evaluated(obj), builtin_subsurf(obj, 1)
     assert_matches_builtin(ours, theirs)
+    half = obj.vertex_groups.new(name="Half")   # a key's vertex group scales it
+    half.add(list(range(0, len(obj.data.vertices), 2)), 0.5, 'REPLACE')
+    key.vertex_group = "Half"
+    bpy.context.view_layer.update()
+    ours, theirs = evaluated(obj), builtin_subsurf(obj, 1)
+    assert_matches_builtin(ours, theirs)
 
 
 def test_modifiers_above_are_ignored_and_named(live, mesh_io):
