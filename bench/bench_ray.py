@@ -35,6 +35,7 @@ from mathutils.bvhtree import BVHTree  # noqa: E402
 
 import schemes  # noqa: E402
 from meshes import suzanne, torus_grid  # noqa: E402
+from ray_helpers import random_rays  # noqa: E402
 from schemes.bounds import lebesgue_constant  # noqa: E402
 from schemes.metrics import chordal_error  # noqa: E402
 
@@ -42,16 +43,8 @@ LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True}
 
 
 def rays(mesh, n, seed=0):
-    rng = np.random.default_rng(seed)
-    lo, hi = mesh.positions.min(0), mesh.positions.max(0)
-    centre, radius = (lo + hi) / 2, np.linalg.norm(hi - lo)
-    out = []
-    for _ in range(n):
-        d = rng.normal(size=3)
-        origin = centre + 1.2 * radius * d / np.linalg.norm(d)
-        direction = lo + (hi - lo) * rng.random(3) - origin
-        out.append((origin, direction / np.linalg.norm(direction)))
-    return out
+    """The tests' random rays (tests/ray_helpers.py), directions normalised."""
+    return [(o, d / np.linalg.norm(d)) for o, d in random_rays(mesh, n, seed)]
 
 
 def uniform(mesh, scheme, tolerance, max_faces=6_000_000):

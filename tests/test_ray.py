@@ -15,6 +15,7 @@ import pytest
 import meshes
 import schemes
 from schemes.metrics import chordal_error
+from ray_helpers import is_grazing, random_rays
 from schemes.ray import RayIntersector
 
 LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True}
@@ -58,25 +59,6 @@ def _brute_cast(tris, origin, unit):
     return float(t[i]), n / np.linalg.norm(n)
 
 
-def _rays(mesh, n, seed):
-    rng = np.random.default_rng(seed)
-    lo, hi = mesh.positions.min(0), mesh.positions.max(0)
-    centre, radius = (lo + hi) / 2, np.linalg.norm(hi - lo)
-    d = rng.normal(size=(n, 3))
-    origins = centre + 1.2 * radius * d / np.linalg.norm(d, axis=1, keepdims=True)
-    targets = lo + (hi - lo) * rng.random((n, 3))
-    return origins, targets - origins
-
-
-def _grazing(tris, origin, unit, eps):
-    side = np.cross(unit, [1.0, 0.3, 0.1])
-    side /= np.linalg.norm(side)
-    other = np.cross(unit, side)
-    base = _brute_cast(tris, origin, unit) is None
-    return any((_brute_cast(tris, origin + s * eps * v, unit) is None) != base
-               for v in (side, other) for s in (-1, 1))
-
-
 @pytest.mark.parametrize("name, scheme, levels", CASES)
 def test_agrees_with_deep_mesh(name, scheme, levels):
     mesh = _mesh(name)
@@ -84,13 +66,14 @@ def test_agrees_with_deep_mesh(name, scheme, levels):
     tris, chord = _triangles(deep), chordal_error(deep)
     caster = RayIntersector(mesh, scheme)
     allowed = caster.tolerance + chord
-    origins, directions = _rays(mesh, 40, seed=len(name) + levels)
+    origins, directions = map(np.array, zip(*random_rays(mesh, 40, seed=len(name) + levels)))
     hits = grazing = 0
     for origin, direction in zip(origins, directions):
         unit = direction / np.linalg.norm(direction)
         ours, theirs = caster.intersect(origin, direction), _brute_cast(tris, origin, unit)
         if (ours is None) != (theirs is None):
-            assert _grazing(tris, origin, unit, 2 * allowed), (origin, direction)
+            assert is_grazing(lambda o, u: _brute_cast(tris, o, u), origin, unit, 2 * allowed), \
+                (origin, direction)
             grazing += 1
             continue
         if ours is None:
@@ -110,7 +93,7 @@ def test_agrees_with_deep_mesh(name, scheme, levels):
 def test_batch_matches_single_rays(scheme):
     """intersect_many gives what one intersect per ray gives (fresh or warm)."""
     mesh = meshes.torus_grid(24, 16)
-    origins, directions = _rays(mesh, 25, seed=7)
+    origins, directions = map(np.array, zip(*random_rays(mesh, 25, seed=7)))
     batch = RayIntersector(mesh, scheme).intersect_many(origins, directions)
     warm = RayIntersector(mesh, scheme)
     for origin, direction, together in zip(origins, directions, batch):

@@ -18,6 +18,7 @@ import pytest
 
 import meshes
 import schemes
+from ray_helpers import is_grazing, random_rays
 from schemes.metrics import chordal_error
 from schemes.ray import RayIntersector, intersect_ray
 
@@ -54,35 +55,10 @@ def _deep(name, scheme):
     return _cache[key]
 
 
-def _rays(mesh, n, seed):
-    """Origins outside the bounding sphere, aimed at random points of the box
-    (some miss), plus a few aimed away."""
-    rng = np.random.default_rng(seed)
-    lo, hi = mesh.positions.min(0), mesh.positions.max(0)
-    centre, radius = (lo + hi) / 2, np.linalg.norm(hi - lo)
-    out = []
-    for _ in range(n):
-        d = rng.normal(size=3)
-        origin = centre + 1.2 * radius * d / np.linalg.norm(d)
-        target = lo + (hi - lo) * rng.random(3)
-        out.append((origin, target - origin))
-    return out
-
-
 def _cast(tree, origin, direction):
     unit = direction / np.linalg.norm(direction)
     loc, normal, _, dist = tree.ray_cast(mathutils.Vector(origin), mathutils.Vector(unit))
     return None if loc is None else (dist, np.array(normal))
-
-
-def _grazing(tree, origin, direction, eps):
-    unit = direction / np.linalg.norm(direction)
-    side = np.cross(unit, [1.0, 0.3, 0.1])
-    side /= np.linalg.norm(side)
-    other = np.cross(unit, side)
-    base = _cast(tree, origin, direction) is None
-    return any((_cast(tree, origin + s * eps * v, direction) is None) != base
-               for v in (side, other) for s in (-1, 1))
 
 
 @pytest.mark.slow
@@ -93,12 +69,13 @@ def test_agrees_with_deep_bvh(scheme, name):
     caster = RayIntersector(mesh, scheme)
     allowed = caster.tolerance + chord
     disagree, grazing, hits, worst = 0, 0, 0, 0.0
-    for origin, direction in _rays(mesh, N_RAYS, seed=len(name) + len(scheme)):
+    for origin, direction in random_rays(mesh, N_RAYS, seed=len(name) + len(scheme)):
         ours = caster.intersect(origin, direction)
         theirs = _cast(tree, origin, direction)
         if (ours is None) != (theirs is None):
             disagree += 1
-            assert _grazing(tree, origin, direction, 2 * allowed), (origin, direction)
+            assert is_grazing(lambda o, u: _cast(tree, o, u), origin,
+                              direction / np.linalg.norm(direction), 2 * allowed), (origin, direction)
             grazing += 1
             continue
         if ours is None:
