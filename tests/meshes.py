@@ -76,6 +76,14 @@ def mixed_open():
     return schemes.PolyMesh.from_faces(positions, faces)
 
 
+def dyadic_grid(k, size):
+    """(m, 2) parameters (i / 2^k, j / 2^k) of a quad patch (size 4) or a
+    triangle patch (size 3: u + v <= 1)."""
+    i, j = np.meshgrid(np.arange(2 ** k + 1), np.arange(2 ** k + 1), indexing="ij")
+    grid = np.stack([i.ravel(), j.ravel()], 1) / 2 ** k
+    return grid[grid.sum(1) <= 1] if size == 3 else grid
+
+
 ALL = {"cube": cube, "suzanne": suzanne, "torus": torus_grid, "open_grid": open_grid,
        "mixed_closed": mixed_closed, "mixed_open": mixed_open}
 

@@ -101,10 +101,7 @@ def test_dyadic_parameters_equal_deep_subdivision(name, scheme):
         ok = ~np.isnan(sample.positions[:, 0])
         assert ok.mean() > 0.9
         assert np.abs(sample.positions[ok] - reference[ok]).max() < 1e-9
-        i, j = np.meshgrid(np.arange(2 ** k + 1), np.arange(2 ** k + 1), indexing="ij")
-        grid = np.stack([i.ravel(), j.ravel()], 1) / 2 ** k
-        if size == 3:
-            grid = grid[grid.sum(1) <= 1]
+        grid = meshes.dyadic_grid(k, size)
         faces = np.flatnonzero(ev.in_scope)
         f = np.repeat(faces, len(grid))
         p = np.tile(grid, (len(faces), 1))
@@ -272,10 +269,7 @@ def test_boundaries_creases_and_corners_are_exact(name, scheme, boundary):
         sample = ev.vertex_limit(ev.patch_level + k, strict=False)
         assert np.abs(sample.positions - reference).max() < 1e-9
         assert not np.isnan(sample.positions).any()
-        i, j = np.meshgrid(np.arange(2 ** k + 1), np.arange(2 ** k + 1), indexing="ij")
-        grid = np.stack([i.ravel(), j.ravel()], 1) / 2 ** k
-        if size == 3:
-            grid = grid[grid.sum(1) <= 1]
+        grid = meshes.dyadic_grid(k, size)
         f = np.repeat(np.arange(pm.n_faces), len(grid))
         q = np.tile(grid, (pm.n_faces, 1))
         points = ev.evaluate(f, q[:, 0], q[:, 1]).positions

@@ -230,9 +230,7 @@ def test_loop_two_face_boundary_vertex_positions_equal_deep_subdivision():
     ev = schemes.LimitEvaluator(mesh, "loop")
     k = 4
     reference = schemes.subdivide(mesh, "loop", k, limit=True).positions
-    i, j = np.meshgrid(np.arange(2 ** k + 1), np.arange(2 ** k + 1), indexing="ij")
-    grid = np.stack([i.ravel(), j.ravel()], 1) / 2 ** k
-    grid = grid[grid.sum(1) <= 1]
+    grid = meshes.dyadic_grid(k, 3)
     faces = np.arange(mesh.n_faces)
     f = np.repeat(faces, len(grid))
     p = np.tile(grid, (len(faces), 1))
