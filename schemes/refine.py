@@ -260,8 +260,8 @@ def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
     The input is never modified.  ``boundary`` is ``"edge_only"`` (Blender's
     "All") or ``"edge_and_corner"`` ("Keep Corners").  ``limit=True`` moves the
     result's vertices to the limit surface; ``limit_normals=True`` adds the limit
-    normals as the point attribute ``"limit_normal"`` (schemes with tangent
-    masks).  ``uv_smooth`` is Blender's UV Smooth (``UV_SMOOTH_MODES``, default
+    normals as the point attribute ``"limit_normal"`` (exact for Catmull-Clark
+    and Loop, from tangent masks for the schemes that have them).  ``uv_smooth`` is Blender's UV Smooth (``UV_SMOOTH_MODES``, default
     ``"preserve_boundaries"``, "Keep Boundaries"; ``"none"`` is linear); schemes
     without face-varying rules carry UVs linearly, and ``metadata["uv_smooth"]``
     says which was used.  The result carries its creases, so subdividing it
@@ -278,8 +278,44 @@ def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
         return out
     result = refiner.result()
     if limit_normals:
-        result.point_attributes["limit_normal"] = refiner.limit_normals()
+        result.point_attributes["limit_normal"] = _limit_normals(
+            mesh, refiner, result, boundary, use_creases, scheme_options)
     return result
+
+
+def _limit_normals(mesh, refiner, result, boundary, use_creases, options):
+    """(N', 3) limit normals at the result's vertices: exact for Catmull-Clark
+    and Loop (evaluate.LimitEvaluator: patches, and eigen-analysis where no
+    patch reaches), the scheme's tangent masks for the others.  Where the
+    surface has no tangent plane (interior valence 2, cone points, corners
+    whose faces meet at an angle) the masks' normal, or else the result's own
+    area-weighted vertex normal."""
+    name = refiner.scheme.name
+    if name not in ("catmull_clark", "loop"):
+        return refiner.limit_normals()
+    from .evaluate import LimitEvaluator
+    normals = LimitEvaluator(mesh, name, boundary=boundary, use_creases=use_creases,
+                             **options).vertex_normals(refiner.levels, strict=False)
+    missing = np.isnan(normals).any(axis=1)
+    if missing.any():
+        fallback = (refiner.limit_normals() if hasattr(refiner.scheme, "tangent_masks")
+                    else _vertex_normals(result))
+        normals[missing] = fallback[missing]
+    return normals
+
+
+def _vertex_normals(mesh):
+    """(N, 3) unit area-weighted vertex normals (Newell face normals summed)."""
+    from .metrics import triangulation
+    points, triangles, _ = triangulation(mesh)
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    area = np.cross(b - a, c - a)
+    normals = np.zeros((len(points), 3))          # face centres come after the vertices
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], area)
+    normals = normals[:mesh.n_vertices]
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
 
 def _prepared(prepared):

@@ -362,3 +362,22 @@ def test_hundred_thousand_points_are_fast(scheme):
     elapsed = time.perf_counter() - start
     print(f"{scheme}: 100k points in {elapsed:.3f} s")
     assert elapsed < 2.0
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_subdivide_limit_normals_are_the_evaluators(scheme):
+    """subdivide(..., limit_normals=True) writes the exact normals; for Loop
+    they differ from OpenSubdiv's tangent masks at Suzanne's extraordinary
+    boundary vertices (the masks' approximation: degrees)."""
+    mesh = meshes.suzanne()
+    result = schemes.subdivide(mesh, scheme, 2, limit=True, limit_normals=True)
+    normals = result.point_attributes["limit_normal"]
+    exact = schemes.LimitEvaluator(mesh, scheme).vertex_normals(2, strict=False)
+    finite = ~np.isnan(exact).any(axis=1)
+    assert np.isfinite(normals).all()
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+    assert np.array_equal(normals[finite], exact[finite])
+    if scheme == "loop":
+        masks = schemes.Refiner(mesh, "loop", 2).limit_normals()
+        gap = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", masks, normals), -1, 1)))
+        assert gap.max() > 1.0
