@@ -555,10 +555,10 @@ class PatchGrids:
 
     def __init__(self, evaluator):
         self.evaluator = evaluator
-        self.state = getattr(evaluator, "_base", None)
+        self.state = getattr(evaluator, "cage_state", None)
         self.rules = getattr(evaluator, "rules", None)
         self.bulk = self.state is not None and self.rules is not None
-        self.descend = getattr(evaluator, "_descend", None)
+        self.descend = getattr(evaluator, "descend", None)
         self._weights = {}            # (parameter key, patch kind) -> (P, K)
 
     def positions(self, faces, uv, key):

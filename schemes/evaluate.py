@@ -176,7 +176,7 @@ class LimitEvaluator:
             self.patch_mesh = refiner.result()
             self.base_face = _prepared_face_origin(mesh, prepared, scheme)[
                 refiner.level.origin("face")]
-        self._base = _State(refiner.level, refiner.evaluate(mesh.positions, limit=False),
+        self.cage_state = _State(refiner.level, refiner.evaluate(mesh.positions, limit=False),
                             self.rules, self.scheme, boundary)
 
     @property
@@ -210,7 +210,7 @@ class LimitEvaluator:
         snapped = np.zeros(n, bool)        # ... indexed by the input points
         vertex_normal = np.full((n, 3), np.nan)   # the exact normal there (vertex_tangents.py)
         probe = np.zeros((n, 2))
-        state = self._base
+        state = self.cage_state
         for depth in range(MAX_DEPTH + 1):
             kind = state.kind[faces]
             for which, method in ((REGULAR, self._regular), (EXTRAORDINARY, self._extraordinary),
@@ -256,7 +256,7 @@ class LimitEvaluator:
                     f"({u[index[rest[0]]]}, {v[index[rest[0]]]}))")
             index, faces, p, jac = index[rest], faces[rest], p[rest], jac[rest]
             at_vertex = at_vertex[rest]
-            state, faces, p, jac = self._descend(state, faces, p, jac)
+            state, faces, p, jac = self.descend(state, faces, p, jac)
         positions, du, dv = out
         normals = _unit(np.cross(du, dv))
         if snapped.any():
@@ -314,9 +314,10 @@ class LimitEvaluator:
                 xv[pick] = rot[0, 1] * yu + rot[1, 1] * yv
         return x, xu, xv
 
-    def _descend(self, state, faces, p, jac):
+    def descend(self, state, faces, p, jac):
         """Refine the faces around the pending patches once; move each point
-        into the child patch that holds it."""
+        into the child patch that holds it.  (``cage_state`` and this step are
+        what adaptive.PatchGrids evaluates whole grids with.)"""
         rules = self.rules
         topology = state.level.topology
         unique = np.unique(faces)
