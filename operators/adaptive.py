@@ -14,7 +14,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
 from .. import schemes
 from ..schemes.adaptive import MAX_LEVEL, adaptive_subdivide
-from .mesh_io import mesh_to_polymesh, polymesh_to_mesh
+from .mesh_io import adopt_meshes, mesh_to_polymesh, polymesh_to_mesh
 
 ADAPTIVE_SCHEME_ITEMS = (
     ("catmull_clark", "Catmull-Clark", "Catmull-Clark limit surface (quad patches)"),
@@ -120,15 +120,7 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
             for _obj, new in new_meshes.values():
                 bpy.data.meshes.remove(new)
             raise
-        faces = 0
-        for obj, new in new_meshes.values():
-            old = obj.data
-            obj.data = new
-            faces += len(new.polygons)
-            if old.users == 0:
-                name = old.name
-                bpy.data.meshes.remove(old)
-                new.name = name
+        faces = adopt_meshes(list(new_meshes.values()))
         self.report({'INFO'}, f"Adaptive {self.scheme}: {len(new_meshes)} object(s), "
                               f"{faces:,} faces")
         return {'FINISHED'}

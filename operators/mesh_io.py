@@ -653,6 +653,28 @@ def _blender_edge_order(mesh, pm):
     return found
 
 
+def adopt_meshes(assignments):
+    """Give objects their new meshes and retire the old ones (after every
+    object succeeded): ``assignments`` is [(object, new mesh)].  Each object
+    keeps its active vertex group; an old mesh no one uses any more is
+    removed and its name passed on to the (first) new mesh made from it.
+    Returns the face count of the distinct new meshes."""
+    retired = {}
+    for obj, new in assignments:
+        retired.setdefault(obj.data.as_pointer(), (obj.data, new))
+        active_group = obj.vertex_groups.active_index
+        obj.data = new
+        if 0 <= active_group < len(obj.vertex_groups):
+            obj.vertex_groups.active_index = active_group
+    for old, new in retired.values():
+        if old.users == 0:
+            name = old.name
+            bpy.data.meshes.remove(old)
+            new.name = name
+    distinct = {new.as_pointer(): new for _obj, new in assignments}
+    return sum(len(new.polygons) for new in distinct.values())
+
+
 def write_custom_normals(mesh, normals):
     """Set per-vertex custom normals (for example the limit surface's).
 

@@ -11,7 +11,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty
 
 from .. import schemes
-from .mesh_io import mesh_to_polymesh, polymesh_to_mesh, write_custom_normals
+from .mesh_io import adopt_meshes, mesh_to_polymesh, polymesh_to_mesh, write_custom_normals
 
 # Names whose label is not just the title-cased name.
 _SPECIAL_LABELS = {
@@ -190,20 +190,8 @@ class OBJECT_OT_subdivision_schemes_subdivide(SubdivideProperties, bpy.types.Ope
             wm.progress_end()
 
         # Every mesh succeeded: swap, then drop the originals nobody uses. The
-        # vertex group names live on the mesh, so the new mesh brings its own;
-        # the active group is kept.
-        for obj in objects:
-            active_group = obj.vertex_groups.active_index
-            obj.data = new_meshes[obj.data.as_pointer()][1]
-            if 0 <= active_group < len(obj.vertex_groups):
-                obj.vertex_groups.active_index = active_group
-        faces = 0
-        for old, new in new_meshes.values():
-            faces += len(new.polygons)
-            if old.users == 0:
-                name = old.name
-                bpy.data.meshes.remove(old)
-                new.name = name
+        # vertex group names live on the mesh, so the new mesh brings its own.
+        faces = adopt_meshes([(obj, new_meshes[obj.data.as_pointer()][1]) for obj in objects])
         self.report({'INFO'}, f"{scheme_label(self.scheme)} x{self.levels}: "
                               f"{len(new_meshes)} mesh(es), {faces} faces")
         return {'FINISHED'}

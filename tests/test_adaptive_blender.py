@@ -151,3 +151,23 @@ def test_live_modifier_follows_the_camera(live, monkeypatch):
     settings.use_adaptive = False
     bpy.context.view_layer.update()
     assert evaluated_mesh_stats(obj)[0] == 288 * 4 ** settings.levels
+
+
+def test_linked_duplicates_get_a_mesh_each_and_the_old_one_goes(addon):
+    """Each object sees the camera from its own place, so linked duplicates
+    get their own results; the shared original is removed, its name kept."""
+    obj = add_torus()
+    twin = obj.copy()                     # a linked duplicate: same mesh
+    bpy.context.scene.collection.objects.link(twin)
+    twin.location.x += 4.0
+    add_camera((3.0, 0.4, 1.0), (1.0, 0.0, 0.0))
+    name = obj.data.name
+    for o in (obj, twin):
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    assert bpy.ops.object.subdivision_schemes_adaptive(
+        scheme="catmull_clark", max_level=3, pixel_tolerance=8.0) == {'FINISHED'}
+    assert obj.data != twin.data
+    assert name not in {m.name for m in bpy.data.meshes} - {obj.data.name}
+    assert obj.data.name == name
+    assert all(len(m.polygons) > 288 for m in (obj.data, twin.data))

@@ -85,3 +85,18 @@ def test_refused_input_leaves_the_object_untouched(installed_extension, empty_sc
         bpy.ops.object.subdivision_schemes_subdivide(scheme="catmull_clark", levels=1)
     assert obj.data == me
     assert (len(me.vertices), len(me.polygons), me.name) == before
+
+
+def test_linked_duplicates_stay_linked_and_the_old_mesh_goes(installed_extension, empty_scene):
+    """A mesh shared by two selected objects is subdivided once; both get the
+    new mesh, which takes the old one's name, and the old one is removed."""
+    bpy.ops.mesh.primitive_cube_add()
+    obj = bpy.context.object
+    twin = obj.copy()
+    bpy.context.scene.collection.objects.link(twin)
+    old, name = obj.data.as_pointer(), obj.data.name
+    twin.select_set(True)
+    assert bpy.ops.object.subdivision_schemes_subdivide(scheme="loop", levels=1) == {'FINISHED'}
+    assert obj.data == twin.data and obj.data.name == name
+    assert len(obj.data.polygons) == 12 * 4
+    assert old not in [m.as_pointer() for m in bpy.data.meshes]
