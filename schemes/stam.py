@@ -38,10 +38,15 @@ _CACHE_STATS = {"builds": 0, "hits": 0}
 
 
 def _corner_maps(topology):
-    nxt = topology.next_corners()
-    prv = topology.prev_corners()
-    twin = topology.corner_twins()
-    return topology.corner_verts, nxt, prv, twin
+    """(corner_verts, next, prev, twin) of ``topology``, computed once per
+    topology (patch gathering calls this per patch kind and corner; the
+    arrays are only read)."""
+    maps = topology.__dict__.get("_stam_corner_maps")
+    if maps is None:
+        maps = (topology.corner_verts, topology.next_corners(), topology.prev_corners(),
+                topology.corner_twins())
+        topology.__dict__["_stam_corner_maps"] = maps
+    return maps
 
 
 class QuadPatches:
