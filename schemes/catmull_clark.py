@@ -32,20 +32,11 @@ def refine_level(topology, edge_s, vertex_s):
 
 def edge_point_entries(topology, edge_s, row_offset):
     """Edge points: smooth ¼(a + b) + ¼(F0 + F1), crease ½(a + b), blended by
-    s for 0 < s < 1 (scheme.h ComputeEdgeVertexMask, uniform creasing)."""
-    n = topology.n_vertices
-    n_edges = topology.n_edges
-    rows = np.arange(n_edges, dtype=INDEX)
-    t = np.clip(edge_s, 0.0, 1.0)
-    end_weight = 0.5 * t + 0.25 * (1.0 - t)
-    parts = [(rows, topology.edges[:, 0], end_weight, row_offset, n_edges),
-             (rows, topology.edges[:, 1], end_weight, row_offset, n_edges)]
+    s for 0 < s < 1 (scheme.h ComputeEdgeVertexMask, uniform creasing).  The
+    face points F are the columns after the vertices."""
     faces = topology.edge_faces
-    for side in (0, 1):
-        has = (faces[:, side] >= 0) & (t < 1.0)
-        parts.append((rows[has], n + faces[has, side], 0.25 * (1.0 - t[has]),
-                      row_offset, n_edges))
-    return parts
+    face_points = np.where(faces >= 0, topology.n_vertices + faces, -1)
+    return sh.edge_point_parts(topology, edge_s, row_offset, 0.25, face_points, 0.25)
 
 
 def vertex_point_entries(topology, edge_s, vertex_s):

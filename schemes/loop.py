@@ -50,19 +50,10 @@ def vertex_point_entries(topology, edge_s, vertex_s, beta):
 def edge_point_entries(topology, edge_s, row_offset):
     """Smooth ⅜(a + b) + ⅛(c + d), c and d opposite the edge; crease ½(a + b);
     blended by s for 0 < s < 1 (scheme.h ComputeEdgeVertexMask)."""
-    n_edges = topology.n_edges
-    rows = np.arange(n_edges, dtype=INDEX)
-    t = np.clip(edge_s, 0.0, 1.0)
-    end_weight = 0.5 * t + 0.375 * (1.0 - t)
-    parts = [(rows, topology.edges[:, 0], end_weight, row_offset, n_edges),
-             (rows, topology.edges[:, 1], end_weight, row_offset, n_edges)]
-    opposite = topology.corner_verts[topology.prev_corners()]
-    for side in (0, 1):
-        corner = topology.edge_corners[:, side]
-        has = (corner >= 0) & (t < 1.0)
-        parts.append((rows[has], opposite[corner[has]], 0.125 * (1.0 - t[has]),
-                      row_offset, n_edges))
-    return parts
+    corners = topology.edge_corners
+    opposite = topology.corner_verts[topology.prev_corners()][np.maximum(corners, 0)]
+    opposite = np.where(corners >= 0, opposite, -1)
+    return sh.edge_point_parts(topology, edge_s, row_offset, 0.375, opposite, 0.125)
 
 
 def limit_stencil(topology, edge_s, vertex_s, beta="loop"):

@@ -8,7 +8,7 @@ Sources: ../shared/reference/subdivision-rules.md §1.3-1.7 (OpenSubdiv
 
 import numpy as np
 
-from .mesh import REAL
+from .mesh import INDEX, REAL
 
 INFINITE = 10.0          # Sdc::Crease::SHARPNESS_INFINITE
 IGNORED_BELOW = 1e-6     # Blender drops sharpness below this
@@ -135,6 +135,26 @@ def limit_mask_is_inexact(topology, edge_s, vertex_s):
     dart = rule == DART
     low_valence = (rule <= DART) & (topology.vertex_edge_count == 2)
     return semi | dart | low_valence
+
+
+def edge_point_parts(topology, edge_s, row_offset, smooth_end, side_points, side_weight):
+    """Stencil parts of the edge points with OpenSubdiv's uniform creasing
+    (scheme.h ComputeEdgeVertexMask): the smooth rule ``smooth_end`` (a + b)
+    + ``side_weight`` Σ sides, the crease rule ½ (a + b), blended by the
+    edge's sharpness s clipped to [0, 1].  ``side_points`` (E, 2): each
+    side's point column (a face point, or the vertex opposite the edge), -1
+    where the edge has no face on that side."""
+    n_edges = topology.n_edges
+    rows = np.arange(n_edges, dtype=INDEX)
+    t = np.clip(edge_s, 0.0, 1.0)
+    end_weight = 0.5 * t + smooth_end * (1.0 - t)
+    parts = [(rows, topology.edges[:, 0], end_weight, row_offset, n_edges),
+             (rows, topology.edges[:, 1], end_weight, row_offset, n_edges)]
+    for side in (0, 1):
+        has = (side_points[:, side] >= 0) & (t < 1.0)
+        parts.append((rows[has], side_points[has, side], side_weight * (1.0 - t[has]),
+                      row_offset, n_edges))
+    return parts
 
 
 def vertex_point_parts(topology, smooth_edge_s, vertex_s, smooth_self, smooth_edge):
