@@ -73,7 +73,7 @@ import bpy
 import bmesh   # after bpy: the bmesh module exists only once bpy is loaded
 
 from .. import schemes
-from .mesh_io import mesh_to_polymesh, polymesh_to_mesh
+from .mesh_io import adopt_meshes, mesh_to_polymesh, polymesh_to_mesh
 
 __all__ = ["INPUT_FORMATS", "OUTPUT_FORMATS", "process_file", "reset_blender",
            "import_asset", "export_asset", "resolve_settings", "file_format",
@@ -190,7 +190,7 @@ def _process(src, dst, job, summary):
                          f"nothing written. object {first['name']!r}: {first['error']}"
                          + "".join(f"; object {o['name']!r}: {o['error']}" for o in failed[1:4])
                          + ("; ..." if len(failed) > 4 else ""))
-    _swap(swaps)
+    adopt_meshes(swaps)
     if any(o["seconds"] is not None and o.get("_modifiers") for o in summary["objects"]):
         warnings.append("modifiers are kept on their objects and act on the subdivided base "
                         "mesh" + ("" if out_fmt == "blend" else "; the exporter applies them"))
@@ -435,25 +435,6 @@ def _compare(cage, scheme, levels, options, notes):
     except Exception as err:
         notes.append(f"comparison with Catmull-Clark failed: {type(err).__name__}: {err}")
         return None
-
-
-def _swap(swaps):
-    """Give each object its new mesh; drop the old meshes nobody uses any
-    more, and give the old name to the (first) new mesh made from each."""
-    olds, first_new = {}, {}
-    for obj, new in swaps:
-        old = obj.data
-        olds[old.as_pointer()] = old
-        first_new.setdefault(old.as_pointer(), new)
-        active_group = obj.vertex_groups.active_index
-        obj.data = new
-        if 0 <= active_group < len(obj.vertex_groups):
-            obj.vertex_groups.active_index = active_group
-    for pointer, old in olds.items():
-        if old.users == 0:
-            name = old.name
-            bpy.data.meshes.remove(old)
-            first_new[pointer].name = name
 
 
 def _copy_custom_properties(old, new):
