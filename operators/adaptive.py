@@ -4,8 +4,9 @@
 Each selected mesh object's mesh is tessellated on the scheme's limit surface
 by ``schemes.adaptive`` at a level per patch chosen from the flatness and/or
 the scene's active camera (continuous level of detail: a patch's projected
-size in pixels over the pixel tolerance). New meshes are written first; the
-objects switch to them only after every mesh succeeded.
+size in pixels over the pixel tolerance). UV maps (linear inside each patch,
+seams kept), vertex groups and other attributes ride along. New meshes are
+written first; the objects switch to them only after every mesh succeeded.
 """
 
 import bpy
@@ -98,7 +99,7 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
         new_meshes = {}      # (object, old mesh): shared meshes are seen per object
         try:
             for obj in objects:
-                pm = mesh_to_polymesh(obj.data, uv=False)
+                pm = mesh_to_polymesh(obj.data, vertex_groups=obj)
                 camera = camera_of(scene, obj, depsgraph=depsgraph) if self.use_camera else None
                 result = adaptive_subdivide(
                     pm, self.scheme, max_level=self.max_level, camera=camera,
@@ -108,7 +109,7 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
                 result.face_attributes.pop("adaptive_level", None)
                 new = bpy.data.meshes.new(obj.data.name)
                 new_meshes[obj.name] = (obj, new)
-                polymesh_to_mesh(result, new)
+                polymesh_to_mesh(result, new, vertex_groups=True)
                 for material in obj.data.materials:
                     new.materials.append(material)
         except schemes.SubdivisionError as err:

@@ -36,6 +36,19 @@ lead to tears where the different resolutions meet")
     T-junctions. The result is a closed 2-manifold when the input is, with the
     input's Euler characteristic.
 
+Carried data (only when the input has any)
+  - every output corner lies in one patch face at a known parameter, every
+    output vertex in its owner patch: UV maps and corner data are interpolated
+    linearly (bilinear on quads) from the patch's corner values, per corner, so
+    UV seams stay seams (Blender's UV Smooth "None": ``metadata["uv_smooth"]``);
+    point data (vertex groups: NaN = not a member) likewise from the patch's
+    vertex values, with carry.py's rules for NaN, ints and bools;
+  - the patch values are the input's (Loop: its triangulation's) or, for a
+    Catmull-Clark level-1 patch mesh, the linear level-1 values (the Refiner's
+    corner stencil for UVs, carry.py for point data);
+  - face data follows the base face, edge data (seams, sharp edges) the patch
+    edge (inner grid edges get 0 / False).
+
 Cost (``PatchGrids``)
   - each patch's grid is evaluated in bulk: patches of one kind and level
     share one weight matrix (grid parameters x control points: the B-spline /
@@ -57,7 +70,8 @@ import types
 import numpy as np
 
 from .errors import BudgetError, OptionError
-from .mesh import INDEX, REAL, PolyMesh
+from .carry import _with_absent, round_half_away
+from .mesh import INDEX, REAL, PolyMesh, take_or_zero
 
 SCHEMES = ("catmull_clark", "loop")
 MAX_LEVEL = 10
@@ -172,7 +186,8 @@ class AdaptiveTessellator:
                 from .evaluate import LimitEvaluator
             except ImportError as err:       # pragma: no cover - evaluate.py is part of the core
                 raise OptionError("adaptive subdivision needs schemes.evaluate") from err
-            evaluator = LimitEvaluator(mesh, scheme, **options)
+            # uv_smooth "none": a level-1 patch mesh (CC n-gons) gets linear UVs
+            evaluator = LimitEvaluator(mesh, scheme, **{**options, "uv_smooth": "none"})
         self.evaluator = evaluator
         self.options = options
         self.grids = PatchGrids(evaluator)
@@ -221,12 +236,10 @@ class AdaptiveTessellator:
         tangential part is parameter distortion, invisible in the shape)."""
         pos, uv = self.samples()
         corners = pos[:, :self.k]
-        u, v = uv[self.k:, 0], uv[self.k:, 1]
+        w = np.stack([_corner_weight(self.k, c, uv[self.k:]) for c in range(self.k)], axis=1)
         if self.k == 4:
-            w = np.stack([(1 - u) * (1 - v), u * (1 - v), u * v, (1 - u) * v], axis=1)
             normal = np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1])
         else:
-            w = np.stack([1 - u - v, u, v], axis=1)
             normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
         length = np.linalg.norm(normal, axis=1, keepdims=True)
         normal = np.divide(normal, length, out=np.zeros_like(normal), where=length > 0)
@@ -297,7 +310,9 @@ class AdaptiveTessellator:
         levels = self._checked_levels(levels, max_faces)
         local = levels - self.patch_level                     # levels on the patches
         layout = self._layout(local)
-        sizes, corner_verts, corner_edges, patch_of_face, rows, ends = self._faces(local, layout)
+        carry = self._carries_data()
+        sizes, corner_verts, corner_edges, patch_of_face, rows, ends, corner_uv = self._faces(
+            local, layout, params=carry)
         edges = np.empty((layout.n_edges, 2), INDEX)
         edges[:layout.n_segments] = self._segment_edges(layout)
         edges[rows] = ends
@@ -313,14 +328,60 @@ class AdaptiveTessellator:
         out = PolyMesh(positions, offsets, corner_verts, edges=edges, corner_edges=corner_edges,
                        metadata={"scheme": self.scheme,
                                  "adaptive_levels": (int(levels.min()), int(levels.max()))
-                                 if len(levels) else (0, 0)},
+                                 if len(levels) else (0, 0), "uv_smooth": "none"},
                        validate=False)
         out.face_attributes = {name: np.asarray(values)[base]
                                for name, values in self.mesh.face_attributes.items()}
         out.face_attributes["adaptive_level"] = levels[patch_of_face].astype(np.int32)
+        if carry:
+            self._carry_data(out, np.repeat(patch_of_face, sizes), corner_uv,
+                             owner, self._vertex_params(local, owner, point), layout)
         if limit_normals:
             out.point_attributes["limit_normal"] = normals
         return out
+
+    # ------------------------------------------------- UVs, attributes
+    def _carries_data(self):
+        """True when the patches have UVs, point, corner or edge data to carry."""
+        pm = self.patch
+        return bool(pm.uv_maps or pm.point_attributes or pm.corner_attributes
+                    or pm.edge_attributes)
+
+    def _carry_data(self, out, corner_patch, corner_uv, owner, vertex_uv, layout):
+        """UVs and corner data linearly inside each patch from the patch's corner
+        values (UV seams stay seams: they are per corner), point data (vertex
+        groups) linearly from the patch's vertex values, edge data along the patch
+        edges (inner grid edges get 0 / False)."""
+        k, pm = self.k, self.patch
+        corners = corner_patch[:, None] * k + np.arange(k, dtype=INDEX)   # patch corners
+        out.uv_maps = {name: _interpolated(uv, corners, corner_uv, k)
+                       for name, uv in self._patch_uv_maps().items()}
+        out.corner_attributes = {name: _carried(values, corners, corner_uv, k)
+                                 for name, values in pm.corner_attributes.items()}
+        out.point_attributes = {name: _carried(values, self.cv[owner], vertex_uv, k)
+                                for name, values in pm.point_attributes.items()}
+        origin = np.full(layout.n_edges, -1, INDEX)
+        origin[:layout.n_segments] = np.repeat(np.arange(pm.n_edges, dtype=INDEX),
+                                               layout.seg_count)
+        out.edge_attributes = {name: take_or_zero(values, origin)
+                               for name, values in pm.edge_attributes.items()}
+
+    def _patch_uv_maps(self):
+        """The UV maps on the patch corners, linear: the patch mesh's own when it
+        is the (triangulated) input or was refined with uv_smooth "none", else the
+        level-1 corner stencil (Catmull-Clark's split, linear)."""
+        pm = self.patch
+        if self.patch_level == 0 or pm.metadata.get("uv_smooth", "none") == "none":
+            return pm.uv_maps
+        from .refine import Refiner
+        refiner = Refiner(self.mesh, self.scheme, self.patch_level, uv_smooth="none")
+        return {name: refiner.evaluate_corners(uv) for name, uv in refiner.mesh.uv_maps.items()}
+
+    def _vertex_params(self, local, owner, point):
+        """(V, 2) each vertex's parameter in its owner patch."""
+        uv = np.empty((len(owner), 2))
+        uv[:] = _at_level(self.k, local[owner], lambda tp, rows: tp["uv"][point[rows]])
+        return uv
 
     def _checked_levels(self, levels, max_faces):
         from .refine import get_face_budget
@@ -380,13 +441,14 @@ class AdaptiveTessellator:
             return np.where(i == 0, edges[e, 0], np.where(i == count[e], edges[e, 1], inner))
         return np.stack([point(e, s), point(e, s + 1)], axis=1)
 
-    def _faces(self, local, layout):
-        """Faces (sizes, corner vertices, corner edges, patch of each face) and
-        the patches' inner grid edges (their rows, (n, 2) ends): each patch's
+    def _faces(self, local, layout, params=False):
+        """Faces (sizes, corner vertices, corner edges, patch of each face), the
+        patches' inner grid edges (their rows, (n, 2) ends) and with ``params``
+        each corner's parameter in its face's patch (else None): each patch's
         grid cells, a cell side on a patch edge finer than the patch taking the
         fine side's extra points as additional corners."""
         k, cv, ce, first, m_edge = self.k, self.cv, self.ce, self.first, layout.m_edge
-        parts, edge_rows, edge_ends = [], [], []
+        parts, edge_rows, edge_ends, corner_uv = [], [], [], []
         for lv in np.unique(local):
             fs = np.flatnonzero(local == lv)
             tp = _template(k, int(lv))
@@ -416,27 +478,39 @@ class AdaptiveTessellator:
             plain = (r == 1).all(axis=2)                         # no finer neighbour
             parts.append((np.full(int(plain.sum()), k, INDEX), start[plain].ravel(),
                           edge[plain].ravel(), fs[np.nonzero(plain)[0]]))
+            cell_uv = tp["uv"][tp["start"]] if params else None  # (cells, k, 2)
+            if params:
+                corner_uv.append(np.broadcast_to(cell_uv, start.shape + (2,))[plain])
             rows, cells = np.nonzero(~plain)
             if len(rows):
                 pick = tp["on"][cells]
                 e = np.take_along_axis(ce[fs[rows]], np.maximum(pick, 0), 1)
                 along = np.take_along_axis(first[fs[rows]], np.maximum(pick, 0), 1)
-                parts.append((*self._transition(layout, start[rows, cells], e, along,
-                                                tp["ts"][cells], r[rows, cells],
-                                                edge[rows, cells]), fs[rows]))
+                *part, uv = self._transition(layout, start[rows, cells], e, along,
+                                             tp["ts"][cells], r[rows, cells], edge[rows, cells],
+                                             None if cell_uv is None else cell_uv[cells], pick)
+                parts.append((*part, fs[rows]))
+                if params:
+                    corner_uv.append(uv)
         faces = [np.concatenate(x) for x in zip(*parts)] if parts else [np.zeros(0, INDEX)] * 4
         edges = [np.concatenate(x) for x in (edge_rows, edge_ends)] if edge_rows else \
             [np.zeros(0, INDEX), np.zeros((0, 2), INDEX)]
-        return (*faces, *edges)
+        uv = None
+        if params:
+            uv = np.concatenate([x.reshape(-1, 2) for x in corner_uv]) if corner_uv else \
+                np.zeros((0, 2))
+        return (*faces, *edges, uv)
 
     def _segment(self, layout, e, along, tf):
         """The output edge from fine parameter tf to tf + 1 (along the side) of edge e."""
         return layout.seg_off[e] + np.where(along, tf, (1 << layout.m_edge[e]) - 1 - tf)
 
-    def _transition(self, layout, start, e, along, ts, r, edge):
+    def _transition(self, layout, start, e, along, ts, r, edge, start_uv=None, side=None):
         """Sizes, corner vertices and corner edges of transition cells (n, k):
         a cell side on a patch side gets the r - 1 finer points of edge e after
-        its start, and the side's r segments as edges."""
+        its start, and the side's r segments as edges. With ``start_uv`` (n, k, 2:
+        the parameters of the cell corners) and ``side`` (n, k: the patch side of
+        each cell side) also each corner's parameter (else None)."""
         count = r.ravel()
         q = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
         rep = np.repeat(np.arange(len(count)), count)
@@ -446,7 +520,12 @@ class AdaptiveTessellator:
         extra = q > 0
         corners[extra] = self._edge_point(layout, e[extra], along[extra], tf[extra])
         edges[extra] = self._segment(layout, e[extra], along[extra], tf[extra])
-        return r.sum(axis=1), corners, edges
+        uv = None
+        if start_uv is not None:
+            uv = start_uv.reshape(-1, 2)[rep]
+            t = tf[extra] / (1 << layout.m_edge[e[extra]])      # along the patch side
+            uv[extra] = _side_param(self.k, side.ravel()[rep][extra], t)
+        return r.sum(axis=1), corners, edges, uv
 
     def _owners(self, local, layout):
         """(n_total,) the patch each vertex is evaluated on (-1: a loose patch
@@ -483,8 +562,7 @@ class AdaptiveTessellator:
         """Positions (and with ``limit_normals`` the evaluator's normals) of the
         vertices at template points ``point`` of patches ``owner``."""
         if limit_normals:
-            uv = np.empty((len(owner), 2))
-            uv[:] = _at_level(self.k, local[owner], lambda tp, rows: tp["uv"][point[rows]])
+            uv = self._vertex_params(local, owner, point)
             sample = self.evaluator.evaluate(owner, uv[:, 0], uv[:, 1])
             return np.asarray(sample.positions, REAL), np.asarray(sample.normals, REAL)
         level = local[owner]
@@ -530,7 +608,9 @@ def adaptive_subdivide(mesh, scheme, *, max_level=6, flatness=None, camera=None,
     neither: ``max_level`` everywhere (the vertices then equal
     ``subdivide(mesh, scheme, max_level, limit=True)``'s). ``options`` go to
     the ``LimitEvaluator`` (boundary, use_creases, scheme options).
-    The result's face attribute ``adaptive_level`` is each face's level.
+    The result's face attribute ``adaptive_level`` is each face's level; UV
+    maps, vertex groups and other attributes ride along linearly inside each
+    patch (see the module docstring).
     """
     tess = AdaptiveTessellator(mesh, scheme, evaluator=evaluator, **options)
     levels = tess.patch_levels(max_level=max_level, flatness=flatness, camera=camera,
@@ -765,6 +845,68 @@ def _at_level(k, levels, values):
             out = np.empty((len(levels),) + got.shape[1:], got.dtype)
         out[rows] = got
     return out
+
+
+CORNER_PARAMS = {4: np.array([[0, 0], [1, 0], [1, 1], [0, 1]], REAL),
+                 3: np.array([[0, 0], [1, 0], [0, 1]], REAL)}
+
+
+def _side_param(k, side, t):
+    """(n, 2) the parameter at t in [0, 1] along patch side ``side`` (from its corner)."""
+    corner = CORNER_PARAMS[k]
+    return corner[side] + t[:, None] * (corner[(side + 1) % k] - corner[side])
+
+
+def _corner_weight(k, c, uv):
+    """(n,) the bilinear (quad) / linear (triangle) weight of patch corner c at ``uv``."""
+    u, v = uv[:, 0], uv[:, 1]
+    if k == 3:
+        return (1 - u - v) if c == 0 else (u if c == 1 else v)
+    return (u if c in (1, 2) else 1 - u) * (v if c in (2, 3) else 1 - v)
+
+
+def _interpolated(values, sources, uv, k):
+    """Linear interpolation inside patches: sum over corners c of the weight at
+    ``uv`` times ``values[sources[:, c]]`` (sources: (n, k) rows of values)."""
+    values = np.asarray(values, REAL)
+    out = np.zeros((len(sources),) + values.shape[1:])
+    for c in range(k):
+        weight = _corner_weight(k, c, uv).reshape((-1,) + (1,) * (values.ndim - 1))
+        out += weight * values[sources[:, c]]
+    return out
+
+
+def _carried(values, sources, uv, k):
+    """Point or corner data linearly inside patches, as ``carry.py`` carries it
+    for Simple / Catmull-Clark: floats linear (NaN, a vertex group's "not a
+    member", as carry's ``_with_absent``: a member where the weight is not 0 or
+    where the point is a patch corner that is a member), ints rounded half away
+    from zero, bools True where a source with weight > 0 is; anything else
+    from the nearest patch corner."""
+    values = np.asarray(values)
+    apply = lambda v: _interpolated(v, sources, uv, k)     # noqa: E731
+    if np.issubdtype(values.dtype, np.floating):
+        if np.isnan(values).any():
+            return _with_absent(values, apply, lambda: _at_corners(sources, uv, k))
+        return apply(values).astype(values.dtype)
+    if values.dtype == np.bool_:
+        return apply(values) > 0
+    if np.issubdtype(values.dtype, np.integer):
+        info = np.iinfo(values.dtype)
+        rounded = round_half_away(apply(values))
+        return np.clip(rounded, info.min, info.max).astype(values.dtype)
+    nearest = np.argmax(np.stack([_corner_weight(k, c, uv) for c in range(k)], axis=1), axis=1)
+    return values[sources[np.arange(len(sources)), nearest]]
+
+
+def _at_corners(sources, uv, k):
+    """(rows, source rows) of the points that sit exactly on a patch corner."""
+    rows, parents = [], []
+    for c in range(k):
+        at = np.flatnonzero(_corner_weight(k, c, uv) == 1.0)
+        rows.append(at)
+        parents.append(sources[at, c])
+    return np.concatenate(rows), np.concatenate(parents)
 
 
 def _check_level(level):

@@ -26,7 +26,7 @@ def cKDTree(points):
     """SciPy's KD-tree; the tests that use it skip where SciPy is absent (the
     bpy 4.2 / 5.3 compatibility venvs)."""
     return pytest.importorskip("scipy.spatial").cKDTree(points)
-from meshes import cube, open_grid, suzanne, torus_grid
+from meshes import cube, mixed_closed, open_grid, suzanne, torus_grid
 
 
 def evaluator_for(mesh, scheme, **options):
@@ -353,3 +353,195 @@ def test_limit_normals_and_a_plain_evaluator():
     length = np.linalg.norm(normals, axis=1)
     assert np.isfinite(length).mean() > 0.99
     assert np.allclose(length[np.isfinite(length)], 1.0)
+
+
+# ============================================= UVs, vertex groups, attributes
+GROUP = ".vertex_group:side"
+
+
+def with_data(mesh, seed=0):
+    """``mesh`` with UV maps "random" (every edge a seam) and "vertex" (one UV per
+    vertex: no seams), a float corner attribute, a vertex group (members:
+    x > -0.2, one of weight 0), an int and a bool point attribute, and the
+    index of each base face as a face attribute."""
+    rng = np.random.default_rng(seed)
+    mesh.uv_maps["random"] = rng.random((mesh.n_corners, 2))
+    mesh.uv_maps["vertex"] = rng.random((mesh.n_vertices, 2))[mesh.corner_verts]
+    mesh.corner_attributes["shade"] = rng.random((mesh.n_corners, 3)).astype(np.float32)
+    weights = rng.uniform(0.1, 1.0, mesh.n_vertices)
+    weights[mesh.positions[:, 0] <= -0.2] = np.nan
+    weights[np.flatnonzero(~np.isnan(weights))[0]] = 0.0
+    mesh.point_attributes[GROUP] = weights
+    mesh.point_attributes["count"] = rng.integers(-5, 6, mesh.n_vertices).astype(np.int32)
+    mesh.point_attributes["flag"] = rng.random(mesh.n_vertices) < 0.3
+    mesh.face_attributes["base"] = np.arange(mesh.n_faces, dtype=np.int32)
+    return mesh
+
+
+def uniform_lookup(result, uniform, n_base):
+    """For each result vertex its uniform vertex (same position), and for each
+    result corner the uniform corner at that vertex in the same base face (UVs
+    inside one base face are continuous, so any such corner has the reference UV)."""
+    distance, vertex = cKDTree(uniform.positions).query(result.positions)
+    assert distance.max() < 1e-9
+
+    def keys(pm, verts):
+        return verts * n_base + np.repeat(pm.face_attributes["base"], pm.face_sizes)
+    theirs, ours = keys(uniform, uniform.corner_verts), keys(result, vertex[result.corner_verts])
+    order = np.argsort(theirs, kind="stable")
+    at = np.searchsorted(theirs[order], ours)
+    assert (theirs[order][np.minimum(at, len(order) - 1)] == ours).all()
+    return vertex, order[at]
+
+
+def linear_reference(mesh, scheme, level, values):
+    """Point values carried linearly inside the (triangulated) faces, by the
+    uniform result's linear UV carry (``uv_smooth="none"``), and the uniform limit
+    mesh; NaN (not a member) where the value is 0 and the point is not a base
+    vertex that is a member (carry.py's rule)."""
+    present = ~np.isnan(values)
+    probe = mesh.copy()
+    probe.uv_maps = {"w": np.stack([np.where(present, values, 0.0)[mesh.corner_verts],
+                                    np.zeros(mesh.n_corners)], axis=1)}
+    uniform = schemes.subdivide(probe, scheme, level, limit=True, uv_smooth="none")
+    linear = np.zeros(uniform.n_vertices)
+    linear[uniform.corner_verts] = uniform.uv_maps["w"][:, 0]
+    keep = linear != 0
+    keep[:mesh.n_vertices] |= present              # the base vertices keep their indices
+    return uniform, np.where(keep, linear, np.nan)
+
+
+DATA_MESHES = [("catmull_clark", cube), ("catmull_clark", mixed_closed),
+               ("catmull_clark", suzanne),
+               ("loop", lambda: triangulate(cube())), ("loop", mixed_closed)]
+
+
+def adaptive_results(mesh, scheme):
+    """Uniform (no camera) at levels 1 and 2, and mixed random levels up to 3
+    (unbalanced: jumps of two levels too) with transition faces, each with the
+    level its vertices are on."""
+    tess = AdaptiveTessellator(mesh, scheme)
+    out = [(tess.tessellate(tess.patch_levels(max_level=lv)), lv) for lv in (1, 2)]
+    levels = np.random.default_rng(1).integers(tess.patch_level, 4, tess.n_patches)
+    mixed = tess.tessellate(levels)
+    assert (mixed.face_sizes > tess.k).any(), "no transition faces"
+    return out + [(mixed, 3)]
+
+
+@pytest.mark.parametrize("scheme,make", DATA_MESHES)
+def test_uvs_are_linear_inside_each_patch(scheme, make):
+    """Every output corner's UV is the linear interpolation of its base face's
+    corner UVs at that corner's place: the uniform ``uv_smooth="none"`` result's
+    UV at the same limit point in the same base face (transition corners too);
+    float corner data likewise."""
+    mesh = with_data(make())
+    for result, level in adaptive_results(mesh, scheme):
+        uniform = schemes.subdivide(mesh, scheme, level, limit=True, uv_smooth="none")
+        _vertex, corner = uniform_lookup(result, uniform, mesh.n_faces)
+        assert list(result.uv_maps) == ["random", "vertex"]
+        for name, uv in result.uv_maps.items():
+            assert uv.shape == (result.n_corners, 2)
+            assert np.abs(uv - uniform.uv_maps[name][corner]).max() < 1e-12, name
+        assert result.metadata["uv_smooth"] == "none"
+        shade = result.corner_attributes["shade"]
+        assert shade.dtype == np.float32 and shade.shape == (result.n_corners, 3)
+        assert np.abs(shade - uniform.corner_attributes["shade"][corner]).max() < 1e-6
+
+
+@pytest.mark.parametrize("scheme,make", DATA_MESHES)
+def test_vertex_groups_are_linear_with_carry_membership(scheme, make):
+    """Weights are linear inside each (triangulated) face; a point is a member
+    where its weight is not 0 or where it is a member base vertex. Catmull-Clark:
+    the uniform result's carried group, ints and bools included (Blender's rules,
+    carry.py); Loop: the linear reference (Loop's uniform carry uses its masks)."""
+    mesh = with_data(make())
+    for result, level in adaptive_results(mesh, scheme):
+        ours = result.point_attributes[GROUP]
+        if scheme == "catmull_clark":
+            uniform = schemes.subdivide(mesh, scheme, level, limit=True)
+            expected = uniform.point_attributes[GROUP]
+        else:
+            uniform, expected = linear_reference(mesh, scheme, level, mesh.point_attributes[GROUP])
+        vertex, _corner = uniform_lookup(result, uniform, mesh.n_faces)
+        expected = expected[vertex]
+        assert np.array_equal(np.isnan(ours), np.isnan(expected))
+        assert np.abs(ours - expected)[~np.isnan(ours)].max() < 1e-12
+        assert np.isnan(ours).any() and (ours == 0).any()       # non-members, a weight 0
+        assert ours.dtype == mesh.point_attributes[GROUP].dtype
+        assert result.point_attributes["flag"].dtype == np.bool_
+        assert result.point_attributes["count"].dtype == np.int32
+        if scheme == "catmull_clark" and make is cube:          # all quads: Blender's ints
+            for name in ("count", "flag"):
+                assert np.array_equal(result.point_attributes[name],
+                                      uniform.point_attributes[name][vertex]), name
+        assert np.array_equal(np.bincount(result.face_attributes["base"],
+                                          minlength=mesh.n_faces) > 0,
+                              np.ones(mesh.n_faces, bool))
+
+
+@pytest.mark.parametrize("scheme", ["catmull_clark", "loop"])
+def test_uv_seams_stay_seams(scheme):
+    """A cube whose UVs are continuous except around the top face's island: an
+    output vertex has two UVs exactly where it lies on an output edge between
+    the island and the rest, one elsewhere; the seam marks (``uv_seam``) follow
+    their base edges onto exactly those output edges."""
+    mesh = cube() if scheme == "catmull_clark" else triangulate(cube())
+    mesh.face_attributes["base"] = np.arange(mesh.n_faces, dtype=np.int32)
+    corner_face = np.repeat(np.arange(mesh.n_faces), mesh.face_sizes)
+    low = mesh.positions[mesh.corner_verts][:, 2] < 0.99
+    top = np.bincount(corner_face, weights=low, minlength=mesh.n_faces) == 0
+    island = top[corner_face]
+    mesh.uv_maps["map"] = (mesh.positions[mesh.corner_verts][:, :2] * 0.25 + 0.5
+                           + np.where(island, 2.0, 0.0)[:, None])
+    mesh.edge_attributes["uv_seam"] = np.bincount(mesh.corner_edges[island],
+                                                  minlength=mesh.n_edges) == 1
+    tess = AdaptiveTessellator(mesh, scheme)
+    mixed = np.random.default_rng(2).integers(tess.patch_level, 4, tess.n_patches)
+    for levels in (tess.patch_levels(max_level=2), mixed):
+        result = tess.tessellate(levels)
+        face_island = top[result.face_attributes["base"]]
+        result_corner_face = np.repeat(np.arange(result.n_faces), result.face_sizes)
+        island_faces = np.bincount(result.corner_edges, minlength=result.n_edges,
+                                   weights=face_island[result_corner_face])
+        crosses = island_faces == 1                       # one island face, one other
+        assert crosses.any()
+        assert np.array_equal(result.edge_attributes["uv_seam"], crosses)
+        uv = np.round(result.uv_maps["map"], 9)
+        pairs = np.unique(np.column_stack([result.corner_verts, uv]), axis=0)
+        distinct = np.bincount(pairs[:, 0].astype(INDEX), minlength=result.n_vertices)
+        expected = np.ones(result.n_vertices, INDEX)
+        expected[np.unique(result.edges[crosses])] = 2
+        assert np.array_equal(distinct, expected)
+
+
+def test_uvs_on_a_flat_grid_are_the_positions():
+    """On a flat regular grid with sharp corners the Catmull-Clark limit map is
+    the bilinear one, so a UV map equal to the vertices' (x, y) stays equal to
+    the output vertices' (x, y) at every corner, transition corners included."""
+    mesh = open_grid(6, 5, bump=0.0)
+    mesh.uv_maps["xy"] = mesh.positions[mesh.corner_verts][:, :2].copy()
+    tess = AdaptiveTessellator(mesh, "catmull_clark", boundary="edge_and_corner")
+    levels = np.random.default_rng(3).integers(0, 4, tess.n_patches)
+    result = tess.tessellate(levels)
+    assert (result.face_sizes > 4).any()
+    xy = result.positions[result.corner_verts][:, :2]
+    assert np.abs(result.uv_maps["xy"] - xy).max() < 1e-12
+
+
+def test_a_given_evaluator_still_gives_linear_uvs():
+    """A LimitEvaluator built with the default (smoothed) UVs: the level-1 patch
+    UVs are made linear again, as with the adaptive's own evaluator."""
+    mesh = with_data(mixed_closed())
+    ours = adaptive_subdivide(mesh, "catmull_clark", max_level=2)
+    given = adaptive_subdivide(mesh, "catmull_clark", max_level=2,
+                               evaluator=evaluator_for(mesh, "catmull_clark"))
+    assert evaluator_for(mesh, "catmull_clark").patch_mesh.metadata["uv_smooth"] != "none"
+    for name, uv in ours.uv_maps.items():
+        assert np.abs(given.uv_maps[name] - uv).max() < 1e-12
+
+
+def test_meshes_without_data_get_none():
+    result = adaptive_subdivide(cube(), "catmull_clark", max_level=2)
+    assert result.uv_maps == {} and result.point_attributes == {}
+    assert result.corner_attributes == {} and result.edge_attributes == {}
+    assert result.metadata["uv_smooth"] == "none"

@@ -171,3 +171,77 @@ def test_linked_duplicates_get_a_mesh_each_and_the_old_one_goes(addon):
     assert name not in {m.name for m in bpy.data.meshes} - {obj.data.name}
     assert obj.data.name == name
     assert all(len(m.polygons) > 288 for m in (obj.data, twin.data))
+
+
+def add_half_group(obj, name="Half", weight=0.5):
+    """A vertex group of the vertices with x > 0, all of ``weight``."""
+    group = obj.vertex_groups.new(name=name)
+    members = [v.index for v in obj.data.vertices if v.co.x > 0]
+    group.add(members, weight, 'REPLACE')
+    return len(members)
+
+
+def uv_values(me, name):
+    layer = me.uv_layers[name]
+    values = np.empty(len(me.loops) * 2, np.float32)
+    layer.uv.foreach_get("vector", values)
+    return values.reshape(-1, 2)
+
+
+def vertex_positions(me):
+    pos = np.empty(len(me.vertices) * 3, np.float32)
+    me.vertices.foreach_get("co", pos)
+    return pos.reshape(-1, 3)
+
+
+def check_carried(addon, obj, me, uv_before):
+    """``me`` (the result) keeps the UV map within the input's UV range, with
+    its seams (corners of one vertex with different UVs), and the vertex group:
+    weight 0.5 well inside the members' side, no member well outside it."""
+    mesh_io = importlib.import_module(f"{addon}.operators.mesh_io")
+    assert list(me.uv_layers.keys()) == ["UVMap"]
+    uv = uv_values(me, "UVMap")
+    assert uv.min(axis=0).round(5).tolist() >= uv_before.min(axis=0).round(5).tolist()
+    assert uv.max(axis=0).round(5).tolist() <= uv_before.max(axis=0).round(5).tolist()
+    corner_verts = np.empty(len(me.loops), np.int32)
+    me.loops.foreach_get("vertex_index", corner_verts)
+    pairs = np.unique(np.column_stack([corner_verts, np.round(uv, 5)]), axis=0)
+    assert len(pairs) > len(me.vertices)                    # the torus's seams stay
+    groups = mesh_io.read_vertex_groups(obj, me)
+    assert list(groups) == ["Half"]
+    weights, x = groups["Half"], vertex_positions(me)[:, 0]
+    assert np.allclose(weights[x > 0.5], 0.5) and np.isnan(weights[x < -0.5]).all()
+    member = ~np.isnan(weights)
+    assert (weights[member] >= 0).all() and (weights[member] <= 0.5 + 1e-6).all()
+    assert 0 < member.sum() < len(weights)
+
+
+def test_operator_keeps_uvs_and_vertex_groups(addon):
+    obj = add_torus()
+    add_half_group(obj)
+    uv_before = uv_values(obj.data, "UVMap")
+    add_camera((3.0, 0.4, 1.0), (1.0, 0.0, 0.0))
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    assert bpy.ops.object.subdivision_schemes_adaptive(
+        scheme="catmull_clark", max_level=3, pixel_tolerance=8.0) == {'FINISHED'}
+    assert len(obj.data.polygons) > 288 * 4
+    check_carried(addon, obj, obj.data, uv_before)
+    assert bpy.ops.object.subdivision_schemes_adaptive(
+        scheme="loop", max_level=3, pixel_tolerance=8.0) == {'FINISHED'}
+    check_carried(addon, obj, obj.data, uv_before)
+
+
+def test_live_modifier_adaptive_keeps_uvs_and_vertex_groups(addon, live):
+    obj = add_torus()
+    add_half_group(obj)
+    uv_before = uv_values(obj.data, "UVMap")
+    add_camera((3.0, 0.4, 1.0), (1.0, 0.0, 0.0))
+    mod = live.add_modifier(obj, "catmull_clark")
+    settings = live.settings_of(mod)
+    settings.adaptive_max_level, settings.adaptive_pixels = 3, 8.0
+    settings.use_adaptive = True              # background: updates now
+    bpy.context.view_layer.update()
+    result = settings.viewport_result
+    assert len(result.data.polygons) > 288 * 4
+    check_carried(addon, result, result.data, uv_before)
