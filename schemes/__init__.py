@@ -25,6 +25,7 @@ from .ray import RayHit, RayIntersector, intersect_ray
 from .refine import scheme_names as _scheme_names
 from .bounds import control_bounds, expansion, lebesgue_constant, limit_bounds
 from .adaptive import adaptive_subdivide
+from .selection import subdivide_selected
 
 SCHEMES = _scheme_names()
 
@@ -35,4 +36,4 @@ __all__ = ["PolyMesh", "subdivide", "Refiner", "SCHEMES", "Stencil", "LevelStenc
            "metrics", "LimitEvaluator", "LimitSample", "limit_evaluate",
            "Region", "split_region", "RayHit", "RayIntersector", "intersect_ray",
            "lebesgue_constant", "expansion", "control_bounds", "limit_bounds",
-           "adaptive_subdivide"]
+           "adaptive_subdivide", "subdivide_selected"]
