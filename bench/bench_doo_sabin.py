@@ -20,7 +20,6 @@ has no counterpart for.
 import argparse
 import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -31,16 +30,8 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 import pymeshlab  # noqa: E402
 
 import schemes  # noqa: E402
+from timing import best_of  # noqa: E402
 from meshes import torus_grid  # noqa: E402
-
-
-def best_of(repeat, run):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - start)
-    return 1000 * min(times)
 
 
 def pymeshlab_times(mesh, repeat):

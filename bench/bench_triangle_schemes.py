@@ -13,7 +13,6 @@ have no pymeshlab filter and are timed alone.
 import argparse
 import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 import pymeshlab  # noqa: E402
 
 import schemes  # noqa: E402
+from timing import best_of  # noqa: E402
 from meshes import torus_grid  # noqa: E402
 from schemes.triangulate import triangulate  # noqa: E402
 
@@ -33,15 +33,6 @@ PYMESHLAB_FILTERS = {
     "butterfly": lambda ms, levels: ms.meshing_surface_subdivision_butterfly(
         iterations=levels, threshold=pymeshlab.PercentageValue(1e-9)),
 }
-
-
-def best_of(repeat, run):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - start)
-    return 1000 * min(times)
 
 
 def time_pymeshlab(mesh, scheme, levels, repeat):
