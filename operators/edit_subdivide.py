@@ -31,19 +31,12 @@ INDEX = np.int64
 
 # ============================================================ the Blender part
 try:   # inside the add-on; not when this file is imported from the repository root
-    from .mesh_io import mesh_to_polymesh, polymesh_to_mesh
+    from .mesh_io import ATTRIBUTE_TYPES, mesh_to_polymesh, polymesh_to_mesh
     from .object_subdivide import BOUNDARY_ITEMS, SubdivideProperties, scheme_label
 except ImportError:
     mesh_to_polymesh = None
 
 if bpy is not None and mesh_to_polymesh is not None:
-
-    _EDGE_PROPS = {"FLOAT": ("value", 1, np.float32), "INT": ("value", 1, np.int32),
-                   "INT8": ("value", 1, np.int8), "BOOLEAN": ("value", 1, np.bool_),
-                   "FLOAT2": ("vector", 2, np.float32),
-                   "FLOAT_VECTOR": ("vector", 3, np.float32),
-                   "FLOAT_COLOR": ("color", 4, np.float32),
-                   "INT32_2D": ("value", 2, np.int32)}
 
     def read_edit_mesh(bm, obj=None):
         """(PolyMesh with every edge, loose ones included; face selection).
@@ -83,9 +76,9 @@ if bpy is not None and mesh_to_polymesh is not None:
 
     def _edge_values(attrs, name, ne, dtype, default):
         attr = attrs.get(name)
-        if attr is None or attr.domain != "EDGE" or attr.data_type not in _EDGE_PROPS:
+        if attr is None or attr.domain != "EDGE" or attr.data_type not in ATTRIBUTE_TYPES:
             return None if default is None else np.full(ne, default, dtype=dtype)
-        prop, width, buffer = _EDGE_PROPS[attr.data_type]
+        prop, width, buffer, _stored = ATTRIBUTE_TYPES[attr.data_type]
         out = np.empty(ne * width, dtype=buffer)
         attr.data.foreach_get(prop, out)
         out = out.reshape(ne, width) if width > 1 else out

@@ -23,7 +23,7 @@ UV maps                FLOAT2 CORNER        ``uv_maps[name]``
 ``sharp_face``         BOOLEAN FACE         ``face_attributes["sharp_face"]``
 ``sharp_edge``         BOOLEAN EDGE         ``edge_attributes["sharp_edge"]``
 ``uv_seam``            BOOLEAN EDGE         ``edge_attributes["uv_seam"]``
-other attributes       see ``_TYPES``       ``{point,corner,face,edge}_attributes``
+other attributes       see ``ATTRIBUTE_TYPES``       ``{point,corner,face,edge}_attributes``
 vertex groups          deform weights       ``point_attributes[".vertex_group:" + name]``
 =====================  ===================  =====================================
 
@@ -82,7 +82,7 @@ _SEAM_NAMES = ("uv_seam", ".uv_seam")  # Blender 5.0, Blender 4.x
 
 # Blender data type -> (property for foreach_get/set, components, buffer dtype,
 # dtype inside the PolyMesh). INT8 stays int8 so it is written back as INT8.
-_TYPES = {
+ATTRIBUTE_TYPES = {   # data type -> (foreach property, width, buffer dtype, stored dtype)
     "FLOAT": ("value", 1, F32, F64),
     "INT": ("value", 1, I32, I64),
     "INT8": ("value", 1, np.int8, np.int8),
@@ -184,9 +184,9 @@ def mesh_to_polymesh(mesh, *, uv=True, attributes=True, vertex_groups=None) -> P
         for attr in attrs:
             name = attr.name
             if (name.startswith(".") or name in skip or attr.domain not in by_domain
-                    or attr.data_type not in _TYPES):
+                    or attr.data_type not in ATTRIBUTE_TYPES):
                 continue
-            prop, width, buffer, inside = _TYPES[attr.data_type]
+            prop, width, buffer, inside = ATTRIBUTE_TYPES[attr.data_type]
             n = sizes[attr.domain]
             values = _get(attr, prop, n * width, buffer).astype(inside, copy=False)
             by_domain[attr.domain][name] = values.reshape(n, width) if width > 1 else values
@@ -527,7 +527,7 @@ def _new(mesh, name, data_type, domain, values):
     if attr.name != name:   # Blender renamed it: the name is reserved or taken
         mesh.attributes.remove(attr)
         raise GeometryError(f"cannot create {domain.lower()} attribute {name!r}")
-    prop, width, dtype, _ = _TYPES[data_type]
+    prop, width, dtype, _ = ATTRIBUTE_TYPES[data_type]
     if dtype is I32 or dtype is np.int8:
         _check_int_range(values, dtype, name)
     _set(attr, prop, values, dtype)

@@ -12,6 +12,28 @@ from mathutils.kdtree import KDTree
 
 BOUNDARY = {"edge_only": "ALL", "edge_and_corner": "PRESERVE_CORNERS"}
 
+# attribute data type -> (foreach property, width, dtype), read without the add-on
+ATTRIBUTE_PROPS = {"FLOAT": ("value", 1, np.float32), "INT": ("value", 1, np.int32),
+                   "INT8": ("value", 1, np.int8), "BOOLEAN": ("value", 1, np.bool_),
+                   "FLOAT2": ("vector", 2, np.float32),
+                   "FLOAT_VECTOR": ("vector", 3, np.float32),
+                   "FLOAT_COLOR": ("color", 4, np.float32), "INT32_2D": ("value", 2, np.int32)}
+
+
+def domain_size(me, domain):
+    return {"POINT": len(me.vertices), "EDGE": len(me.edges),
+            "FACE": len(me.polygons), "CORNER": len(me.loops)}[domain]
+
+
+def read_attribute(me, name):
+    """Attribute ``name`` of mesh ``me`` as an (n,) or (n, width) array."""
+    attr = me.attributes[name]
+    prop, width, dtype = ATTRIBUTE_PROPS[attr.data_type]
+    n = domain_size(me, attr.domain)
+    out = np.empty(n * width, dtype)
+    attr.data.foreach_get(prop, out)
+    return out.reshape(n, width) if width > 1 else out
+
 
 def blender_mesh(pm, name="cage"):
     me = bpy.data.meshes.new(name)

@@ -38,13 +38,11 @@ import schemes
 bpy = pytest.importorskip("bpy")
 from mathutils.kdtree import KDTree  # noqa: E402
 
+from blender_reference import ATTRIBUTE_PROPS, domain_size, read_attribute  # noqa: E402
 from operators import mesh_io  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
-_PROP = {"FLOAT": ("value", 1, np.float32), "INT": ("value", 1, np.int32),
-         "BOOLEAN": ("value", 1, np.bool_), "FLOAT_VECTOR": ("vector", 3, np.float32),
-         "FLOAT_COLOR": ("color", 4, np.float32), "FLOAT2": ("vector", 2, np.float32)}
 POINT = {"weight": "FLOAT", "offset": "FLOAT_VECTOR", "tint": "FLOAT_COLOR",
          "count": "INT", "flag": "BOOLEAN"}
 CORNER = {"corner_w": "FLOAT", "corner_i": "INT", "corner_b": "BOOLEAN"}
@@ -76,18 +74,7 @@ def scene():
     return bpy.context.scene
 
 
-def domain_size(me, domain):
-    return {"POINT": len(me.vertices), "EDGE": len(me.edges),
-            "FACE": len(me.polygons), "CORNER": len(me.loops)}[domain]
-
-
-def read(me, name):
-    attr = me.attributes[name]
-    prop, width, dtype = _PROP[attr.data_type]
-    n = domain_size(me, attr.domain)
-    out = np.empty(n * width, dtype)
-    attr.data.foreach_get(prop, out)
-    return out.reshape(n, width) if width > 1 else out
+read = read_attribute
 
 
 def read_or_zero(me, name, domain, dtype):
@@ -106,7 +93,7 @@ def deform_weights(obj, me):
 
 def add(me, name, data_type, domain, values):
     attr = me.attributes.get(name) or me.attributes.new(name, data_type, domain)
-    attr.data.foreach_set(_PROP[data_type][0], np.ascontiguousarray(values).ravel())
+    attr.data.foreach_set(ATTRIBUTE_PROPS[data_type][0], np.ascontiguousarray(values).ravel())
 
 
 def dressed_object(kind, seed=3):

@@ -25,17 +25,12 @@ from schemes.mesh import PolyMesh  # noqa: E402
 
 
 from operators import mesh_io  # noqa: E402  (operators/__init__.py imports no bpy)
+from blender_reference import ATTRIBUTE_PROPS, read_attribute  # noqa: E402
 mesh_to_polymesh = mesh_io.mesh_to_polymesh
 bmesh_to_polymesh = mesh_io.bmesh_to_polymesh
 polymesh_to_mesh = mesh_io.polymesh_to_mesh
 
 pytestmark = pytest.mark.blender
-
-# Blender data type -> (foreach property, components, buffer dtype)
-_READ = {"FLOAT": ("value", 1, np.float32), "INT": ("value", 1, np.int32),
-         "INT8": ("value", 1, np.int8), "BOOLEAN": ("value", 1, np.bool_),
-         "FLOAT2": ("vector", 2, np.float32), "FLOAT_VECTOR": ("vector", 3, np.float32),
-         "FLOAT_COLOR": ("color", 4, np.float32), "INT32_2D": ("value", 2, np.int32)}
 
 
 # ------------------------------------------------------------------ helpers
@@ -45,25 +40,14 @@ def scene():
     return bpy.context.scene
 
 
-def domain_size(me, domain):
-    return {"POINT": len(me.vertices), "EDGE": len(me.edges),
-            "FACE": len(me.polygons), "CORNER": len(me.loops)}[domain]
-
-
-def read_attr(me, name):
-    attr = me.attributes[name]
-    prop, width, dtype = _READ[attr.data_type]
-    n = domain_size(me, attr.domain)
-    out = np.empty(n * width, dtype=dtype)
-    attr.data.foreach_get(prop, out)
-    return out.reshape(n, width) if width > 1 else out
+read_attr = read_attribute
 
 
 def snapshot(me):
     """Every attribute Blender has (internal ones included) plus the face offsets."""
     snap = {}
     for attr in me.attributes:
-        if attr.data_type in _READ:
+        if attr.data_type in ATTRIBUTE_PROPS:
             snap[attr.name] = (attr.data_type, attr.domain, read_attr(me, attr.name))
         else:
             snap[attr.name] = (attr.data_type, attr.domain, None)
@@ -222,7 +206,7 @@ def hand_mesh(name="hand"):
 
     def add(name, data_type, domain, values):
         assert me.attributes.get(name) is None, name
-        prop = _READ[data_type][0]
+        prop = ATTRIBUTE_PROPS[data_type][0]
         me.attributes.new(name, data_type, domain).data.foreach_set(prop, values)
 
     add("weight", "FLOAT", "POINT", rng.random(nv).astype(np.float32))
