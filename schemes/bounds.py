@@ -360,15 +360,6 @@ def _abs_row_sums(stencil):
     return np.bincount(stencil.rows, np.abs(stencil.weights), minlength=stencil.n_rows)
 
 
-def _take_rows(stencil, rows):
-    row_map = np.full(stencil.n_rows, -1, INDEX)
-    row_map[rows] = np.arange(len(rows))
-    new_rows = row_map[stencil.rows]
-    keep = new_rows >= 0
-    return Stencil(new_rows[keep], stencil.cols[keep], stencil.weights[keep],
-                   len(rows), stencil.n_cols)
-
-
 def _compose(a, b, width, chunk_cells=4_000_000):
     """Rows of a @ b, with b's rows sorted and b's columns < ``width`` (small):
     coalesced by a dense bincount per chunk of rows instead of a sort.
@@ -470,7 +461,7 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
         near = _face_vertices(topo, _faces_touching(topo, region_vertices)) if prune \
             else region_vertices
         values = np.zeros(topo.n_vertices)
-        values[near] = _abs_row_sums(_compose(_take_rows(table, near), to_base, width))
+        values[near] = _abs_row_sums(_compose(table.take_rows(near), to_base, width))
         if rows_out is not None:
             rows_out.append((level, _compose(table, to_base, width), region_vertices))
         best = max(best, float(values[region_vertices].max()))
@@ -479,7 +470,7 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
             region = region[_keep(topo, values, region, best, near)]
         if trim:
             level, kept, region = _trim(level, region, RING_MARGIN)
-            to_base = _compose(_take_rows(table, kept), to_base, width)
+            to_base = _compose(table.take_rows(kept), to_base, width)
         else:
             to_base = _compose(table, to_base, width)
         if _converged(history):

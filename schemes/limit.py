@@ -46,14 +46,14 @@ def exact_limit_stencil(level, scheme, boundary, options, depth=DEPTH, masks_of=
         if step == depth:
             exact[:] = True
         if step > 0 and exact.any():
-            rows = _take_rows(masks_of(sub), local[exact])
+            rows = masks_of(sub).take_rows(local[exact])
             rows = rows.compose(to_level)
             finished_parts.append((active[exact][rows.rows], rows.cols, rows.weights))
             active, local = active[~exact], local[~exact]
         if len(active) == 0:
             break
         sub, kept = sub_level(sub, local)             # the faces around what is left
-        to_level = _take_rows(to_level, kept)
+        to_level = to_level.take_rows(kept)
         local = np.arange(len(active), dtype=INDEX)   # tracked come first in ``sub``
         sub, child_step, _ = scheme.refine(sub, boundary, options)
         to_level = child_step.to_stencil().compose(to_level)
@@ -87,13 +87,3 @@ def sub_level(level, vertices):
     sub = Level(sub_topology, level.edge_s[used_edges], level.vertex_s[kept],
                 metadata=level.metadata)
     return sub, kept
-
-
-def _take_rows(stencil, rows):
-    """The stencil restricted to ``rows``, renumbered 0..len(rows)-1."""
-    row_map = np.full(stencil.n_rows, -1, INDEX)
-    row_map[rows] = np.arange(len(rows))
-    new_rows = row_map[stencil.rows]
-    keep = new_rows >= 0
-    return Stencil(new_rows[keep], stencil.cols[keep], stencil.weights[keep],
-                   len(rows), stencil.n_cols)

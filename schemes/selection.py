@@ -211,31 +211,21 @@ def _stencil_rows(refiner, rows):
     return total.coalesced(1e-12)
 
 
-def _take_rows(stencil, wanted):
-    """Rows ``wanted`` (sorted, unique) of a Stencil, renumbered 0..len(wanted)-1."""
-    local = np.full(stencil.n_rows, -1, dtype=INDEX)
-    local[wanted] = np.arange(len(wanted), dtype=INDEX)
-    at = local[stencil.rows]
-    keep = at >= 0
-    return at[keep], stencil.cols[keep], stencil.weights[keep]
-
-
 def _rows_of(step, wanted):
     """Rows ``wanted`` of one step (Stencil or LevelStencil) as a child-from-parent
     Stencil with len(wanted) rows."""
     if not isinstance(step, LevelStencil):
-        r, c, w = _take_rows(step, wanted)
-        return Stencil(r, c, w, len(wanted), step.n_cols)
+        return step.take_rows(wanted)
     n_parent = step.n_parent
-    r, c, w = _take_rows(step.main, wanted)
+    main = step.main.take_rows(wanted)
+    r, c, w = main.rows, main.cols, main.weights
     direct = c < n_parent
     parts = [(r[direct], c[direct], w[direct])]
     if step.aux is not None and not direct.all():
         aux_rows = np.unique(c[~direct] - n_parent)
-        ar, ac, aw = _take_rows(step.aux, aux_rows)
         via = Stencil(r[~direct], np.searchsorted(aux_rows, c[~direct] - n_parent),
                       w[~direct], len(wanted), len(aux_rows))
-        expanded = via.compose(Stencil(ar, ac, aw, len(aux_rows), n_parent))
+        expanded = via.compose(step.aux.take_rows(aux_rows))
         parts.append((expanded.rows, expanded.cols, expanded.weights))
     return Stencil.concatenate(parts, len(wanted), n_parent)
 

@@ -85,7 +85,7 @@ import numpy as np
 
 from . import sharpness as sh
 from .errors import OptionError
-from .limit import _take_rows, sub_level
+from .limit import sub_level
 from .mesh import INDEX
 from .registry import TriangleScheme
 from .splits import Split
@@ -585,15 +585,15 @@ def local_limit(level, scheme, boundary, options, depth=LIMIT_DEPTH, rings=LIMIT
             if step == depth:
                 exact[:] = True
             if exact.any():
-                rows = _take_rows(scheme.limit_masks(sub, boundary, options), local[exact])
+                rows = scheme.limit_masks(sub, boundary, options).take_rows(local[exact])
                 rows = rows.compose(last_step).compose(to_parent)
                 finished.append((active[exact][rows.rows], rows.cols, rows.weights))
                 active, local = active[~exact], local[~exact]
         if len(active) == 0:
             break
         sub, kept = sub_level(sub, with_rings(sub.topology, local, rings))
-        to_parent = (_take_rows(to_parent, kept) if last_step is None
-                     else _take_rows(last_step, kept).compose(to_parent))
+        to_parent = (to_parent.take_rows(kept) if last_step is None
+                     else last_step.take_rows(kept).compose(to_parent))
         local = np.arange(len(active), dtype=INDEX)      # tracked come first in ``sub``
         sub, child_step, _ = scheme.refine(sub, boundary, options)
         last_step = child_step.to_stencil()

@@ -125,6 +125,16 @@ class Stencil:
         weights = np.repeat(a.weights, per_entry) * b.weights[picks]
         return Stencil(rows, b.cols[picks], weights, a.n_rows, b.n_cols).coalesced()
 
+    def take_rows(self, rows):
+        """The stencil restricted to ``rows`` (distinct), renumbered 0..len(rows)-1
+        in that order."""
+        row_map = np.full(self.n_rows, -1, INDEX)
+        row_map[rows] = np.arange(len(rows))
+        new_rows = row_map[self.rows]
+        keep = new_rows >= 0
+        return Stencil(new_rows[keep], self.cols[keep], self.weights[keep],
+                       len(rows), self.n_cols)
+
     def to_dense(self):
         dense = np.zeros((self.n_rows, self.n_cols))
         np.add.at(dense, (self.rows, self.cols), self.weights)
