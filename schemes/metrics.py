@@ -44,7 +44,7 @@ import numpy as np
 from .mesh import INDEX, REAL
 
 __all__ = ["triangulation", "triangle_areas", "surface_area",
-           "signed_volume", "is_closed", "face_normals", "interior_edge_faces",
+           "signed_volume", "is_closed", "face_normals", "vertex_normals", "interior_edge_faces",
            "dihedral_angles", "corner_angles", "angle_defects", "gaussian_curvature",
            "vertex_areas", "boundary_vertices", "statistics", "dihedral_stats",
            "curvature_stats", "smoothness", "euler_characteristic"]
@@ -137,6 +137,20 @@ def face_normals(mesh):
     a, b, c = _triangle_vectors(points, triangles)
     normals = np.zeros((mesh.n_faces, 3), dtype=REAL)
     _accumulate(normals, face, np.cross(b - a, c - a))
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+
+
+def vertex_normals(mesh):
+    """(N, 3) unit area-weighted vertex normals: the vector areas of the fan
+    triangles (``triangulation``) summed at their corners; zero where none."""
+    points, triangles, _ = triangulation(mesh)
+    a, b, c = _triangle_vectors(points, triangles)
+    area = np.cross(b - a, c - a)
+    normals = np.zeros((len(points), 3), dtype=REAL)     # face centres follow the vertices
+    for k in range(3):
+        _accumulate(normals, triangles[:, k], area)
+    normals = normals[:mesh.n_vertices]
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 

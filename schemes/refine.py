@@ -298,24 +298,11 @@ def _limit_normals(mesh, refiner, result, boundary, use_creases, options):
                              **options).vertex_normals(refiner.levels, strict=False)
     missing = np.isnan(normals).any(axis=1)
     if missing.any():
+        from .metrics import vertex_normals
         fallback = (refiner.limit_normals() if hasattr(refiner.scheme, "tangent_masks")
-                    else _vertex_normals(result))
+                    else vertex_normals(result))
         normals[missing] = fallback[missing]
     return normals
-
-
-def _vertex_normals(mesh):
-    """(N, 3) unit area-weighted vertex normals (Newell face normals summed)."""
-    from .metrics import triangulation
-    points, triangles, _ = triangulation(mesh)
-    a, b, c = (points[triangles[:, k]] for k in range(3))
-    area = np.cross(b - a, c - a)
-    normals = np.zeros((len(points), 3))          # face centres come after the vertices
-    for k in range(3):
-        np.add.at(normals, triangles[:, k], area)
-    normals = normals[:mesh.n_vertices]
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
 
 def _prepared(prepared):

@@ -228,3 +228,16 @@ def test_chordal_error_bounds_the_distance_to_the_sphere_sampled():
     assert 0 < gap.max() <= bound < 4 * gap.max()
     flat = meshes.open_grid(bump=0.0)
     assert metrics.chordal_error(flat) == 0.0
+
+
+def test_vertex_normals_of_a_cube_and_a_sphere():
+    """A cube's corners point along the diagonals (by symmetry).  On a UV
+    sphere the faces above and below a ring differ in area, so area weighting
+    is only first-order accurate: within h / 8 of the position, h = pi / rings
+    (measured 0.006 at h = 0.098)."""
+    normals = metrics.vertex_normals(unit_cube())
+    expected = unit_cube().positions / np.linalg.norm(unit_cube().positions, axis=1,
+                                                      keepdims=True)
+    assert np.abs(normals - expected).max() < 1e-12
+    sphere = uv_sphere(rings=32, segments=64)
+    assert np.abs(metrics.vertex_normals(sphere) - sphere.positions).max() < np.pi / 32 / 8
