@@ -193,3 +193,28 @@ def match_corners(ours, theirs_positions, theirs_faces, same_point=1e-9):
         for j in range(size):
             pairs[first + j] = b_start + (j - k + b_k) % size
     return pairs
+
+
+class RecordingLayout:
+    """A stand-in for a panel's ``UILayout``: every sub-layout call returns
+    another one sharing the records; ``prop`` checks that the property exists
+    and records its name in ``props``, ``operator`` records (idname, the
+    button's properties object) in ``operators``."""
+
+    use_property_split = False
+
+    def __init__(self, props=None, operators=None):
+        self.props = [] if props is None else props
+        self.operators = [] if operators is None else operators
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: RecordingLayout(self.props, self.operators)
+
+    def prop(self, data, name, **kwargs):
+        assert hasattr(data, name), name
+        self.props.append(name)
+
+    def operator(self, idname, **kwargs):
+        button = type("Op", (), {})()
+        self.operators.append((idname, button))
+        return button

@@ -21,6 +21,7 @@ import schemes
 from test_metrics import uv_sphere
 
 bpy = pytest.importorskip("bpy")
+from blender_reference import RecordingLayout  # noqa: E402
 pytestmark = pytest.mark.blender
 
 TOLERANCE = 1e-5
@@ -314,24 +315,9 @@ def test_modifier_panel_button_runs_with_the_modifiers_settings(compare, install
     mod = live.add_modifier(cage, "butterfly")
     settings = live.settings_of(mod)
     settings.levels, settings.butterfly_tension, settings.boundary = 1, 0.05, "edge_and_corner"
-    buttons = []
-
-    class Layout:
-        use_property_split = False
-
-        def __getattr__(self, name):
-            return lambda *args, **kwargs: Layout()
-
-        def prop(self, data, name, **kwargs):
-            assert hasattr(data, name), name
-
-        def operator(self, idname, **kwargs):
-            op = type("Op", (), {})()
-            buttons.append((idname, op))
-            return op
-
-    ui.draw_carrier(Layout(), bpy.context, cage, mod)
-    ops = [vars(op) for idname, op in buttons if idname == compare.OBJECT_OT_subdivision_schemes_compare.bl_idname]
+    layout = RecordingLayout()
+    ui.draw_carrier(layout, bpy.context, cage, mod)
+    ops = [vars(op) for idname, op in layout.operators if idname == compare.OBJECT_OT_subdivision_schemes_compare.bl_idname]
     assert len(ops) == 1
     props = ops[0]
     assert props["scheme"] == "butterfly" and props["levels"] == 1

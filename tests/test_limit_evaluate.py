@@ -39,6 +39,27 @@ def corner_params(size):
             else np.array([[0, 0], [1, 0], [0, 1]], float))
 
 
+def samples_across_edges(ev):
+    """(a, b, corners, topology): LimitSamples at the same random points of every
+    interior patch edge (the edge of corner c, for c in ``corners``), one from
+    each of its two patches."""
+    pm = ev.patch_mesh
+    topology = schemes.Topology.of_mesh(pm)
+    size = pm.face_sizes[0]
+    twin = topology.corner_twins()
+    corners = np.flatnonzero(twin >= 0)
+    other = twin[corners]
+    local, other_local = corners % size, other % size
+    params = corner_params(size)
+    t = np.random.default_rng(2).random(len(corners))[:, None]
+    mine = params[local] + t * (params[(local + 1) % size] - params[local])
+    theirs = params[(other_local + 1) % size] + t * (params[other_local]
+                                                     - params[(other_local + 1) % size])
+    a = ev.evaluate(topology.corner_faces[corners], mine[:, 0], mine[:, 1])
+    b = ev.evaluate(topology.corner_faces[other], theirs[:, 0], theirs[:, 1])
+    return a, b, corners, topology
+
+
 def random_params(rng, size, n):
     uv = rng.uniform(0.02, 0.98, (n, 2))
     if size == 3:
@@ -191,23 +212,7 @@ def test_catmull_clark_normals_at_vertices_are_limits_of_nearby_normals(name):
 @pytest.mark.parametrize("scheme", SCHEMES)
 @pytest.mark.parametrize("name", MESHES)
 def test_patches_meet_continuously_across_edges(name, scheme):
-    ev = evaluator(name, scheme)
-    pm = ev.patch_mesh
-    topology = schemes.Topology.of_mesh(pm)
-    size = pm.face_sizes[0]
-    twin = topology.corner_twins()
-    corners = np.flatnonzero((twin >= 0) & np.repeat(ev.in_scope, size)
-                             & ev.in_scope[topology.corner_faces[np.maximum(twin, 0)]])
-    other = twin[corners]
-    local = corners % size
-    other_local = other % size
-    params = corner_params(size)
-    t = np.random.default_rng(2).random(len(corners))[:, None]
-    mine = params[local] + t * (params[(local + 1) % size] - params[local])
-    theirs = params[(other_local + 1) % size] + t * (params[other_local]
-                                                     - params[(other_local + 1) % size])
-    a = ev.evaluate(topology.corner_faces[corners], mine[:, 0], mine[:, 1])
-    b = ev.evaluate(topology.corner_faces[other], theirs[:, 0], theirs[:, 1])
+    a, b, _, _ = samples_across_edges(evaluator(name, scheme))
     assert np.abs(a.positions - b.positions).max() < 1e-12
     assert np.abs(a.normals - b.normals).max() < 1e-8
 
@@ -318,22 +323,9 @@ def test_open_grid_boundary_curve_is_cubic_bspline_of_boundary_points(boundary):
 @pytest.mark.parametrize("name", ["open_grid", "creased_suzanne"])
 def test_patches_meet_continuously_at_boundaries_and_creases(name, scheme):
     ev = schemes.LimitEvaluator(SHARP[name](), scheme)
-    pm = ev.patch_mesh
-    topology = schemes.Topology.of_mesh(pm)
-    size = pm.face_sizes[0]
-    twin = topology.corner_twins()
-    corners = np.flatnonzero(twin >= 0)
-    other = twin[corners]
-    local, other_local = corners % size, other % size
-    params = corner_params(size)
-    t = np.random.default_rng(2).random(len(corners))[:, None]
-    mine = params[local] + t * (params[(local + 1) % size] - params[local])
-    theirs = params[(other_local + 1) % size] + t * (params[other_local]
-                                                     - params[(other_local + 1) % size])
-    a = ev.evaluate(topology.corner_faces[corners], mine[:, 0], mine[:, 1])
-    b = ev.evaluate(topology.corner_faces[other], theirs[:, 0], theirs[:, 1])
+    a, b, corners, topology = samples_across_edges(ev)
     assert np.abs(a.positions - b.positions).max() < 1e-12
-    smooth = pm.edge_creases[topology.corner_edges[corners]] == 0
+    smooth = ev.patch_mesh.edge_creases[topology.corner_edges[corners]] == 0
     assert np.abs(a.normals[smooth] - b.normals[smooth]).max() < 1e-8
 
 

@@ -16,7 +16,7 @@ import schemes
 
 bpy = pytest.importorskip("bpy")
 import bmesh  # noqa: E402
-from blender_reference import match_meshes  # noqa: E402
+from blender_reference import RecordingLayout, match_meshes  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -535,27 +535,13 @@ def test_panel_draws_only_existing_properties(live, installed_extension):
     """The panel's layout calls name real settings (a recording layout)."""
     ui = importlib.import_module(f"{installed_extension}.ui")
     obj = add_object("cube")
-    drawn = []
-
-    class Layout:
-        use_property_split = False
-
-        def __getattr__(self, name):
-            return lambda *args, **kwargs: Layout()
-
-        def prop(self, data, name, **kwargs):
-            assert hasattr(data, name), name
-            drawn.append(name)
-
-        def operator(self, *args, **kwargs):
-            return type("Op", (), {})()
-
+    layout = RecordingLayout()
     for scheme in schemes.SCHEMES:
         mod = live.add_modifier(obj, scheme)
-        ui.draw_carrier(Layout(), bpy.context, obj, mod)
+        ui.draw_carrier(layout, bpy.context, obj, mod)
         live.remove_modifier(obj, mod)
     assert {"levels", "render_levels", "uv_smooth", "butterfly_tension",
-            "kobbelt_tension", "loop_beta", "triangulate"} <= set(drawn)
+            "kobbelt_tension", "loop_beta", "triangulate"} <= set(layout.props)
 
 
 def test_vertex_groups_reach_the_evaluated_mesh_and_apply(live, mesh_io):
