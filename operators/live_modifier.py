@@ -400,20 +400,23 @@ def shape_key_positions(cage):
         active = blocks[cage.active_shape_key_index]
         return coords(active) if not active.mute else coords(key.reference_key)
     result = coords(key.reference_key)
+    groups = None                   # read once (a Python pass over the vertices)
     for block in blocks:
         if block == key.reference_key or block.mute or block.value == 0.0:
             continue
         delta = (coords(block) - coords(block.relative_key)) * block.value
         if block.vertex_group:
-            delta *= _vertex_group_weights(cage, block.vertex_group, n)[:, None]
+            groups = read_vertex_groups(cage) if groups is None else groups
+            delta *= _key_weights(groups, block.vertex_group, n)[:, None]
         result += delta
     return result
 
 
-def _vertex_group_weights(cage, name, n):
-    """(n,) weights of vertex group ``name`` of the cage, 0 for non-members
-    (how a shape key's vertex group scales it); zeros if there is no such group."""
-    weights = read_vertex_groups(cage).get(name)
+def _key_weights(groups, name, n):
+    """(n,) weights of vertex group ``name`` ({name: weights} of
+    ``read_vertex_groups``), 0 for non-members (how a shape key's vertex group
+    scales it); zeros if there is no such group."""
+    weights = groups.get(name)
     return np.zeros(n) if weights is None else np.nan_to_num(weights, nan=0.0)
 
 
