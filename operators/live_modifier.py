@@ -569,7 +569,7 @@ def _compute(target, settings, levels, cage_pm, cage_mesh):
     return "full"
 
 
-ADAPTIVE_SCHEMES = ("catmull_clark", "loop")
+ADAPTIVE_SCHEMES = schemes.LIMIT_SCHEMES   # adaptive tessellation: the limit evaluator
 
 
 def uses_adaptive(settings):

@@ -60,7 +60,7 @@ BOUNDARY_ITEMS = (
 
 
 CONFIRM_FACES = 2_000_000    # invoke asks before making more faces than this
-LIMIT_NORMAL_SCHEMES = ("catmull_clark", "loop")   # schemes.LimitEvaluator
+LIMIT_NORMAL_SCHEMES = schemes.LIMIT_SCHEMES   # schemes.LimitEvaluator
 
 
 class SubdivideProperties:

@@ -19,6 +19,7 @@ from .curves import subdivide_curve, CURVE_SCHEMES
 from .predict import predict_faces
 from . import metrics
 from .evaluate import LimitEvaluator, LimitSample, limit_evaluate
+from .evaluate import SCHEMES as LIMIT_SCHEMES
 from . import registry as _registry  # registers the schemes
 from .region import Region, split_region
 from .ray import RayHit, RayIntersector, intersect_ray
@@ -33,7 +34,7 @@ __all__ = ["PolyMesh", "subdivide", "Refiner", "SCHEMES", "Stencil", "LevelStenc
            "compose_levels", "Topology", "get_face_budget", "set_face_budget",
            "SubdivisionError", "TopologyError", "GeometryError", "BudgetError",
            "OptionError", "subdivide_curve", "CURVE_SCHEMES", "UV_SMOOTH_MODES", "predict_faces",
-           "metrics", "LimitEvaluator", "LimitSample", "limit_evaluate",
+           "metrics", "LimitEvaluator", "LimitSample", "limit_evaluate", "LIMIT_SCHEMES",
            "Region", "split_region", "RayHit", "RayIntersector", "intersect_ray",
            "lebesgue_constant", "expansion", "control_bounds", "limit_bounds",
            "adaptive_subdivide", "subdivide_selected"]

@@ -69,11 +69,14 @@ import types
 
 import numpy as np
 
-from .errors import BudgetError, OptionError
 from .carry import _with_absent, round_half_away
+from .errors import BudgetError, OptionError
+from .evaluate import (BOUNDARY, EXTRAORDINARY, REGULAR, SCHEMES,  # on the limit evaluator
+                       LimitEvaluator)
 from .mesh import INDEX, REAL, PolyMesh, take_or_zero
+from .refine import Refiner, get_face_budget
+from .stam import eigenstructure, stam_weights
 
-SCHEMES = ("catmull_clark", "loop")
 MAX_LEVEL = 10
 MAX_DESCENT = 4      # local refinement steps in bulk (PatchGrids), then _pending
 
@@ -182,10 +185,6 @@ class AdaptiveTessellator:
                               f"{type(mesh).__name__}")
         self.mesh, self.scheme = mesh, scheme
         if evaluator is None:
-            try:
-                from .evaluate import LimitEvaluator
-            except ImportError as err:       # pragma: no cover - evaluate.py is part of the core
-                raise OptionError("adaptive subdivision needs schemes.evaluate") from err
             # uv_smooth "none": a level-1 patch mesh (CC n-gons) gets linear UVs
             evaluator = LimitEvaluator(mesh, scheme, **{**options, "uv_smooth": "none"})
         self.evaluator = evaluator
@@ -373,7 +372,6 @@ class AdaptiveTessellator:
         pm = self.patch
         if self.patch_level == 0 or pm.metadata.get("uv_smooth", "none") == "none":
             return pm.uv_maps
-        from .refine import Refiner
         refiner = Refiner(self.mesh, self.scheme, self.patch_level, uv_smooth="none")
         return {name: refiner.evaluate_corners(uv) for name, uv in refiner.mesh.uv_maps.items()}
 
@@ -384,7 +382,6 @@ class AdaptiveTessellator:
         return uv
 
     def _checked_levels(self, levels, max_faces):
-        from .refine import get_face_budget
         levels = np.asarray(levels, INDEX)
         if levels.shape != (self.n_patches,):
             raise OptionError(f"expected {self.n_patches} levels, got {levels.shape}")
@@ -708,7 +705,6 @@ class PatchGrids:
     def _groups(self, state, faces):
         """(kind, rows of ``faces``, control points) per patch kind; kind None:
         patches that need local refinement."""
-        from .evaluate import BOUNDARY, EXTRAORDINARY, REGULAR
         rules = self.rules
         kind = state.kind[faces]
         rows = np.flatnonzero(kind == REGULAR)
@@ -748,7 +744,6 @@ class PatchGrids:
     def _stam_weights(self, uv, n, r):
         """(P, K) weights on the 2N + 8 / N + 6 control points seen from the
         extraordinary corner r (Stam's evaluation: stam.stam_weights)."""
-        from .stam import eigenstructure, stam_weights
         rules, options = self.rules, self.evaluator.options
         eig = eigenstructure(self.evaluator.scheme_name, n, options)
         q = uv @ rules.ROT_M[r].T + rules.ROT_O[r]

@@ -78,6 +78,7 @@ OFFSET_DEPTH = 24  # du / dv there: the derivatives at 2^-24 (local units) into 
 #   projected onto the exact tangent plane (directions, not derivatives)
 PROBE_DEPTH = SETTLED + 10   # the normal there is oriented by one 0.3·2^-21 into the face
 MAX_DEPTH = SNAP_DEPTH + OFFSET_DEPTH + 8
+SCHEMES = tuple(RULES)        # the schemes with exact limit evaluation
 
 
 @dataclass
@@ -454,4 +455,4 @@ def limit_evaluate(mesh, scheme, face_ids, u, v, **options):
     return LimitEvaluator(mesh, scheme, **options).evaluate(face_ids, u, v)
 
 
-__all__ = ["LimitEvaluator", "LimitSample", "limit_evaluate", "MAX_DEPTH"]
+__all__ = ["LimitEvaluator", "LimitSample", "limit_evaluate", "MAX_DEPTH", "SCHEMES"]

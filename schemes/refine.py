@@ -290,10 +290,10 @@ def _limit_normals(mesh, refiner, result, boundary, use_creases, options):
     surface has no tangent plane (interior valence 2, cone points, corners
     whose faces meet at an angle) the masks' normal, or else the result's own
     area-weighted vertex normal."""
+    from .evaluate import SCHEMES, LimitEvaluator
     name = refiner.scheme.name
-    if name not in ("catmull_clark", "loop"):
+    if name not in SCHEMES:
         return refiner.limit_normals()
-    from .evaluate import LimitEvaluator
     normals = LimitEvaluator(mesh, name, boundary=boundary, use_creases=use_creases,
                              **options).vertex_normals(refiner.levels, strict=False)
     missing = np.isnan(normals).any(axis=1)
