@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
 import schemes  # noqa: E402
-from schemes.adaptive import AdaptiveTessellator  # noqa: E402
+from schemes.refinement.triangulate import triangulate  # noqa: E402
+from schemes.surface.adaptive import AdaptiveTessellator  # noqa: E402
 from meshes import suzanne, torus_grid  # noqa: E402
 
 
@@ -87,16 +88,14 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     cam = {"resolution": (1920, 1080), "lens": 50.0}
-    print(f"numpy {np.__version__}; evaluator schemes.evaluate.LimitEvaluator "
+    print(f"numpy {np.__version__}; evaluator schemes.surface.evaluate.LimitEvaluator "
           f"(grids evaluated in bulk per patch kind and level)")
     run("suzanne catmull_clark", suzanne(), "catmull_clark",
         {**cam, "matrix": look_at((0.6, -2.5, 0.6), (0.2, 0, 0.2))}, 4.0, 5, args.repeat)
     torus = torus_grid(100, 100, major=1.0, minor=0.35)
     torus_cam = {**cam, "matrix": look_at((2.6, -1.2, 0.9), (1.0, 0.0, 0.0))}
     run("torus 10k catmull_clark", torus, "catmull_clark", torus_cam, 4.0, 5, args.repeat)
-    run("torus 10k loop (triangles)", schemes.triangulate.triangulate(torus)
-        if hasattr(schemes, "triangulate") else __import__(
-            "schemes.triangulate", fromlist=["triangulate"]).triangulate(torus),
+    run("torus 10k loop (triangles)", triangulate(torus),
         "loop", torus_cam, 4.0, 5, args.repeat)
 
 

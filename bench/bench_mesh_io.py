@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 import bpy  # noqa: E402
 import bmesh  # noqa: E402
 
-from schemes.mesh import PolyMesh  # noqa: E402
+from schemes.core.mesh import PolyMesh  # noqa: E402
 
 
 from operators import mesh_io  # noqa: E402  (operators/__init__.py imports no bpy)

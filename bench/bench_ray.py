@@ -36,8 +36,8 @@ from mathutils.bvhtree import BVHTree  # noqa: E402
 import schemes  # noqa: E402
 from meshes import suzanne, torus_grid  # noqa: E402
 from ray_helpers import random_rays  # noqa: E402
-from schemes.bounds import lebesgue_constant  # noqa: E402
-from schemes.metrics import chordal_error  # noqa: E402
+from schemes.surface.bounds import lebesgue_constant  # noqa: E402
+from schemes.core.metrics import chordal_error  # noqa: E402
 
 LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True}
 

@@ -25,7 +25,7 @@ import pymeshlab  # noqa: E402
 import schemes  # noqa: E402
 from timing import best_of  # noqa: E402
 from meshes import torus_grid  # noqa: E402
-from schemes.triangulate import triangulate  # noqa: E402
+from schemes.refinement.triangulate import triangulate  # noqa: E402
 
 PYMESHLAB_FILTERS = {
     "loop": lambda ms, levels: ms.meshing_surface_subdivision_loop(

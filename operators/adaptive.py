@@ -14,7 +14,7 @@ import numpy as np
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
 from .. import schemes
-from ..schemes.adaptive import MAX_LEVEL, adaptive_subdivide
+from ..schemes.surface.adaptive import MAX_LEVEL, adaptive_subdivide
 from .mesh_io import adopt_meshes, mesh_to_polymesh, polymesh_to_mesh
 
 ADAPTIVE_SCHEME_ITEMS = (

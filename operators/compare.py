@@ -18,7 +18,7 @@ Subdivision Surface modifier at the same settings, and measures both:
 - **area** and **volume** of cage and results, with the relative changes
   against the cage (volume ``None`` for open meshes: it is not defined);
 - **smoothness**: dihedral-angle and discrete (angle-defect) Gaussian
-  curvature statistics (``schemes/metrics.py``).
+  curvature statistics (``schemes/core/metrics.py``).
 
 What "distance to the limit surface" means here.  Blender's modifier runs with
 ``use_limit_surface=True``: every vertex of its result lies on the
@@ -201,7 +201,7 @@ def compare_with_catmull_clark(cage, scheme, levels=2, *, boundary="edge_only",
         area[name + "_change"] = _relative(area[name], area["cage"])
         volume[name + "_change"] = _relative(volume[name], volume["cage"])
     return Comparison(
-        scheme=schemes.refine.get_scheme(scheme).name, levels=levels,
+        scheme=schemes.catalog.get_scheme(scheme).name, levels=levels,
         counts={k: (m.n_vertices, m.n_faces) for k, m in meshes.items()},
         times={"scheme": scheme_time, "catmull_clark": cc_time},
         distance=distance, per_vertex_distance=forward,

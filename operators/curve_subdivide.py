@@ -36,7 +36,7 @@ import numpy as np
 from bpy.props import EnumProperty, FloatProperty, IntProperty
 
 from .. import schemes
-from ..schemes import curves as curve_core
+from ..schemes.catalog import curves as curve_core
 
 F32 = np.float32
 I32 = np.int32

@@ -18,10 +18,10 @@ except ImportError:      # pragma: no cover - the core needs NumPy only
 
 try:
     from .. import schemes
-    from ..schemes.selection import region_submesh, subdivide_selected
+    from ..schemes.surface.selection import region_submesh, subdivide_selected
 except ImportError:
     import schemes
-    from schemes.selection import region_submesh, subdivide_selected
+    from schemes.surface.selection import region_submesh, subdivide_selected
 
 __all__ = ["subdivide_selected", "region_submesh",
            "MESH_OT_subdivision_schemes_subdivide_selected"]

@@ -61,7 +61,7 @@ def option_property(scheme_name, option):
 
 def scheme_options(settings):
     """The scheme's own options, read from the settings."""
-    scheme = schemes.refine.get_scheme(settings.scheme)
+    scheme = schemes.catalog.get_scheme(settings.scheme)
     return {opt: getattr(settings, option_property(scheme.name, opt))
             for opt in scheme.options}
 
@@ -585,10 +585,10 @@ def _adaptive_camera(cage):
 
 
 def _compute_adaptive(target, settings, cage_pm, cage_mesh, camera):
-    """The viewport result tessellated adaptively (schemes/adaptive.py). The
+    """The viewport result tessellated adaptively (schemes/surface/adaptive.py). The
     tessellator (limit evaluator) is kept while the cage is unchanged; a camera
     move only re-chooses the patch levels and writes when they changed."""
-    from ..schemes.adaptive import AdaptiveTessellator
+    from ..schemes.surface.adaptive import AdaptiveTessellator
     entry = _state.entry(target.name)
     key = ("adaptive", settings.scheme, settings.use_creases, settings.boundary,
            tuple(sorted(scheme_options(settings).items())))

@@ -41,7 +41,7 @@ is not in the group (a member of weight 0 holds 0.0). The dot prefix keeps
 them out of the generic attributes written back; ``polymesh_to_mesh(...,
 vertex_groups=True)`` writes them as vertex groups again. How a subdivision
 carries them (linearly, membership as Blender's modifier) is in
-``schemes/carry.py``.
+``schemes/refiner/carry.py``.
 
 Cost at 100k vertices, two groups, 60% membership (bpy 5.0.1 / 4.2):
 reading is a Python loop over ``mesh.vertices[i].groups``, about 100 / 55 ms
@@ -62,11 +62,11 @@ import bpy
 # so the relative import has no parent package and raises ImportError; the
 # top-level ``schemes`` package on sys.path is then the same code.
 try:
-    from ..schemes.errors import GeometryError, TopologyError
-    from ..schemes.mesh import PolyMesh, next_corner
+    from ..schemes.core.errors import GeometryError, TopologyError
+    from ..schemes.core.mesh import PolyMesh, next_corner
 except ImportError:
-    from schemes.errors import GeometryError, TopologyError
-    from schemes.mesh import PolyMesh, next_corner
+    from schemes.core.errors import GeometryError, TopologyError
+    from schemes.core.mesh import PolyMesh, next_corner
 
 __all__ = ["mesh_to_polymesh", "bmesh_to_polymesh", "polymesh_to_mesh",
            "read_vertex_groups", "write_vertex_groups", "vertex_groups_of",

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import schemes
-from schemes.obj_io import read_obj
+from schemes.core.obj_io import read_obj
 
 SAMPLES = Path(__file__).resolve().parent.parent / "samples"
 

@@ -1,4 +1,4 @@
-"""Adaptive refinement / continuous level of detail (schemes/adaptive.py), no bpy.
+"""Adaptive refinement / continuous level of detail (schemes/surface/adaptive.py), no bpy.
 
 Crack-free means: a closed input gives a closed 2-manifold (every edge has two
 faces: no T-junctions, no holes), the same Euler characteristic, no duplicated
@@ -7,7 +7,7 @@ vertices, with mixed levels present; every vertex lies on the limit surface
 since all parameters are dyadic); uniform targets give exactly the uniform
 limit vertex set; near faces are refined more than far ones.
 
-The evaluator is ``schemes.evaluate.LimitEvaluator``.
+The evaluator is ``schemes.surface.evaluate.LimitEvaluator``.
 """
 
 import types
@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 
 import schemes
-from schemes.adaptive import AdaptiveTessellator, adaptive_subdivide, camera_pixel_size
-from schemes.evaluate import LimitEvaluator
-from schemes.mesh import INDEX
-from schemes.triangulate import triangulate
+from schemes.surface.adaptive import AdaptiveTessellator, adaptive_subdivide
+from schemes.surface.camera import camera_pixel_size
+from schemes.surface.evaluate import LimitEvaluator
+from schemes.core.mesh import INDEX
+from schemes.refinement.triangulate import triangulate
 
 
 def cKDTree(points):
@@ -94,7 +95,7 @@ def assert_crack_free(result, source):
 def assert_edges_match_corners(result):
     """Each edge once, and each corner's edge joins it to the next corner of its
     face: the same edges as ``build_edges`` makes from the faces."""
-    from schemes.mesh import build_edges
+    from schemes.core.mesh import build_edges
     expected, _ = build_edges(result.face_offsets, result.corner_verts, result.n_vertices)
     ours = np.sort(result.edges, axis=1)
     assert len(np.unique(ours, axis=0)) == len(ours) == len(expected)

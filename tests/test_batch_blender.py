@@ -24,7 +24,7 @@ from addon_package import load_addon  # noqa: E402
 
 load_addon()
 from subdivision_schemes.operators import batch  # noqa: E402
-from schemes.obj_io import read_obj  # noqa: E402
+from schemes.core.obj_io import read_obj  # noqa: E402
 
 pytestmark = pytest.mark.blender
 

@@ -1,11 +1,12 @@
-"""Where each scheme's limit surface can lie (schemes/bounds.py, issue 8 part 2)."""
+"""Where each scheme's limit surface can lie (schemes/surface/bounds.py)."""
 
 import numpy as np
 import pytest
 
 import schemes
-from schemes import bounds
-from schemes.refine import Refiner, get_scheme
+from schemes.surface import bounds
+from schemes.catalog import get_scheme
+from schemes.refiner.refiner import Refiner
 from tests import meshes
 
 NONNEGATIVE = ("simple", "catmull_clark", "loop", "sqrt3", "doo_sabin", "mid_edge")

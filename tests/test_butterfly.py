@@ -1,4 +1,4 @@
-"""Modified butterfly (schemes/butterfly.py) against references we did not write.
+"""Modified butterfly (schemes/catalog/butterfly.py) against references we did not write.
 
 - MeshLab (pymeshlab ``meshing_surface_subdivision_butterfly``, VCG's plain
   8-point ``MidPointButterfly``): on all-regular closed meshes and on edges whose
@@ -7,7 +7,7 @@
 - Analytic facts (subdivision-rules.md §9): cubic precision on the regular
   three-direction lattice for any tension, interpolation, affine invariance,
   the designed spectrum 1, 1/2, 1/2, 1/4, 1/4, 0... of the extraordinary stencils.
-- The invariants of issue 3: closed stays closed, Euler characteristic,
+- The triangle-scheme invariants: closed stays closed, Euler characteristic,
   faces x 4, flat stays flat, a fully creased cube stays that cube, a shared
   boundary polyline stays shared, fractional creases blend.
 - A plain per-edge port of the rules (dictionary half-edges, one Python loop
@@ -22,9 +22,9 @@ import pytest
 
 import meshes
 import schemes
-from schemes import sharpness as sh
-from schemes.butterfly import extraordinary_weights
-from schemes.triangulate import triangulate
+from schemes.rules import sharpness as sh
+from schemes.catalog.butterfly import extraordinary_weights
+from schemes.refinement.triangulate import triangulate
 
 
 

@@ -9,7 +9,7 @@ with partial membership (members of weight 0 included).  Blender's modifier
 result (Catmull-Clark and Simple, levels 1 and 2, limit surface off and on)
 is matched vertex by vertex with ours, and every layer is compared.
 
-What Blender does (bpy 5.0.1 and 4.2.23 alike), which ``schemes/carry.py``
+What Blender does (bpy 5.0.1 and 4.2.23 alike), which ``schemes/refiner/carry.py``
 reproduces for catmull_clark and simple:
 
 - faces (material_index, sharp_face, any face attribute): copied from the base face;

@@ -77,7 +77,7 @@ def test_limit_at_smooth_boundary_corners_matches_blender_at_high_quality(name, 
 @pytest.mark.parametrize("levels", [1, 2, 3])
 def test_limit_with_infinitely_sharp_creases_matches_blender(levels):
     """Creases at 1.0 make darts, where no closed-form mask is exact; ours
-    refines them locally (schemes/limit.py).  Blender's default quality 3 is
+    refines them locally (schemes/refinement/local_limit.py).  Blender's default quality 3 is
     3e-4 away there and agrees with ours at quality 10 (4e-7)."""
     mesh = meshes.torus_grid()
     rng = np.random.default_rng(levels)

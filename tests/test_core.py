@@ -7,7 +7,7 @@ import pytest
 
 import meshes
 import schemes
-from schemes.sharpness import crease_to_sharpness, sharpness_to_crease
+from schemes.rules.sharpness import crease_to_sharpness, sharpness_to_crease
 
 
 # ------------------------------------------------------------------ PolyMesh
@@ -76,7 +76,7 @@ def test_bad_options_are_refused():
 
 def test_face_budget_is_checked_before_refining(monkeypatch):
     calls = []
-    monkeypatch.setattr(schemes.registry.catmull_clark, "refine_level",
+    monkeypatch.setattr(schemes.catalog.catmull_clark, "refine_level",
                         lambda *a: calls.append(a))
     with pytest.raises(schemes.BudgetError, match="would make 100,663,296 faces"):
         schemes.subdivide(meshes.cube(), "catmull_clark", 12)

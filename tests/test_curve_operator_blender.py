@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import schemes
-from schemes.curves import edge_chains
+from schemes.catalog.curves import edge_chains
 
 bpy = pytest.importorskip("bpy")
 

@@ -4,7 +4,7 @@ References: the limits of Chaikin and of the cubic kernel are SciPy's uniform
 B-splines (quadratic and cubic) of the control polygon, periodic for closed
 curves; for open curves, of the polygon with the end treatment's ghosts
 (doubled end points for Chaikin, reflected ghosts 2 p_0 - p_1 for the cubic
-kernel), see the module docstring of schemes/curves.py.
+kernel), see the module docstring of schemes/catalog/curves.py.
 """
 
 import re
@@ -12,7 +12,7 @@ import re
 import numpy as np
 import pytest
 import schemes
-from schemes.curves import (curve_point_count, curve_stencil, curve_stencils, edge_chains,
+from schemes.catalog.curves import (curve_point_count, curve_stencil, curve_stencils, edge_chains,
                             get_point_budget, read_kernel, scheme_kernel,
                             set_point_budget)
 

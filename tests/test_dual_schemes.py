@@ -1,4 +1,4 @@
-"""Doo-Sabin and Mid-Edge (issue 4): invariants, the biquadratic B-spline, Chaikin
+"""Doo-Sabin and Mid-Edge: invariants, the biquadratic B-spline, Chaikin
 boundaries and creases, pymeshlab's Doo-Sabin filter, the four-direction box spline.
 
 References (../shared/reference/subdivision-rules.md §4, §8, §9):
@@ -24,9 +24,9 @@ import pytest
 
 import meshes
 import schemes
-from schemes.doo_sabin import catmull_clark_weights, doo_sabin_weights
-from schemes.refine import get_scheme
-from schemes.triangulate import triangulate
+from schemes.catalog.doo_sabin import catmull_clark_weights, doo_sabin_weights
+from schemes.catalog import get_scheme
+from schemes.refinement.triangulate import triangulate
 
 
 

@@ -1,4 +1,4 @@
-"""Kobbelt's interpolatory quad scheme (schemes/kobbelt.py), no bpy.
+"""Kobbelt's interpolatory quad scheme (schemes/catalog/kobbelt.py), no bpy.
 
 - Analytic facts (subdivision-rules.md §7, §8.3, §9.2): at w = 1/16 the scheme
   is the tensor product of the cubic 4-point rule, so on a regular grid it
@@ -7,7 +7,7 @@
   only linear data (on t², -1..2 sampled, it gives 1/2 - 4w instead of 1/4), so
   the surface reproduces bilinear functions, and misses x² by exactly
   (1/4 - 4w) h².
-- The invariants of issue 4: original vertices exact, a fully creased cube
+- The quad-scheme invariants: original vertices exact, a fully creased cube
   stays that cube, closed stays closed, Euler characteristic, faces x 4 per
   level (after the quadrangulation), flat stays flat, a shared boundary
   polyline stays shared, non-quads refused without quadrangulation,
@@ -26,8 +26,9 @@ import pytest
 
 import meshes
 import schemes
-from schemes import sharpness as sh
-from schemes.kobbelt import quadrangulate, virtual_point_weights
+from schemes.rules import sharpness as sh
+from schemes.catalog.kobbelt import virtual_point_weights
+from schemes.refiner.refiner import quadrangulate
 
 W0 = 1.0 / 16.0
 

@@ -1,4 +1,4 @@
-"""Exact limit evaluation at arbitrary parameters (schemes/evaluate.py, stam.py).
+"""Exact limit evaluation at arbitrary parameters (schemes/surface/evaluate.py, stam.py).
 
 References are independent of the evaluator: scipy's B-splines on a regular
 torus, ``subdivide(..., limit=True)`` (the project's exact limit) at corners and
@@ -13,8 +13,8 @@ import pytest
 
 import meshes
 import schemes
-from schemes import stam
-from schemes.errors import OptionError
+from schemes.surface import stam
+from schemes.core.errors import OptionError
 
 SCHEMES = ["catmull_clark", "loop"]
 MESHES = ["cube", "suzanne", "mixed_closed", "torus"]      # valences 3, 4, 5, 6, 8
@@ -24,7 +24,7 @@ def unpatched(refiner):
     """Vertices that may lack exact tangents: on a boundary or sharp feature,
     or interior of valence 2 (see LimitEvaluator.evaluate)."""
     topology = refiner.topology
-    return (schemes.evaluate.feature_vertices(refiner)
+    return (schemes.surface.evaluate.feature_vertices(refiner)
             | (topology.vertex_edge_count == 2) | (refiner.level.vertex_s > 0)
             | np.isin(np.arange(topology.n_vertices),
                       topology.edges[refiner.level.edge_s > 0].ravel()))

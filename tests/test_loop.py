@@ -5,8 +5,8 @@ import pytest
 
 import meshes
 import schemes
-from schemes.loop import loop_beta, warren_beta
-from schemes.triangulate import triangulate
+from schemes.catalog.loop import loop_beta, warren_beta
+from schemes.refinement.triangulate import triangulate
 
 pymeshlab = pytest.importorskip("pymeshlab")
 spatial = pytest.importorskip("scipy.spatial")
@@ -124,7 +124,7 @@ def test_limit_normals_are_normal_to_the_deep_surface():
     p = deep.positions[deep.corner_verts].reshape(-1, 3, 3)
     face_normals = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_normals /= np.linalg.norm(face_normals, axis=1, keepdims=True)
-    sharp = np.flatnonzero(schemes.sharpness.count_sharp_edges(
+    sharp = np.flatnonzero(schemes.rules.sharpness.count_sharp_edges(
         topology.edges, deep.edge_creases, deep.n_vertices) > 0)
     checked = 0
     for v in range(result.n_vertices):

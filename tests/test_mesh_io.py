@@ -20,8 +20,8 @@ if str(ROOT) not in sys.path:
 bpy = pytest.importorskip("bpy")
 import bmesh  # noqa: E402
 
-from schemes.errors import GeometryError, TopologyError  # noqa: E402
-from schemes.mesh import PolyMesh  # noqa: E402
+from schemes.core.errors import GeometryError, TopologyError  # noqa: E402
+from schemes.core.mesh import PolyMesh  # noqa: E402
 
 
 from operators import mesh_io  # noqa: E402  (operators/__init__.py imports no bpy)

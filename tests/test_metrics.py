@@ -1,4 +1,4 @@
-"""schemes/metrics.py on meshes with known answers (plain NumPy, no Blender).
+"""schemes/core/metrics.py on meshes with known answers (plain NumPy, no Blender).
 
 References: closed-form areas, volumes and angles of cubes, grids and a
 tetrahedron; the inscribed/circumscribed ball bounds for a polyhedral sphere;

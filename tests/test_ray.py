@@ -1,4 +1,4 @@
-"""schemes/ray.py without Blender: hits against a brute-force ray cast on a
+"""schemes/surface/ray.py without Blender: hits against a brute-force ray cast on a
 deep limit subdivision, batches against single rays.
 
 The allowed error is derived as in test_ray_blender.py: our hit is within
@@ -14,9 +14,9 @@ import pytest
 
 import meshes
 import schemes
-from schemes.metrics import chordal_error
+from schemes.core.metrics import chordal_error
 from ray_helpers import is_grazing, random_rays
-from schemes.ray import RayIntersector
+from schemes.surface.ray import RayIntersector
 
 LIMIT = {"catmull_clark": True, "loop": True, "doo_sabin": True}
 CASES = [("cube", "catmull_clark", 5), ("cube", "loop", 4), ("open_grid", "catmull_clark", 5),

@@ -1,8 +1,8 @@
-"""Ray intersection by recursive splitting (issue 8, part 4) against a mathutils
+"""Ray intersection by recursive splitting against a mathutils
 BVH ray cast on a deep uniform subdivision.
 
 Accuracy that is asserted, derived: our hit lies within ``tolerance`` of the
-limit surface along the flat piece's normal (schemes/ray.py); the deep mesh
+limit surface along the flat piece's normal (schemes/surface/ray.py); the deep mesh
 lies within its chordal error ``chord`` of the limit surface (estimated per
 mesh below as max over edges of edge length x dihedral angle / 4, twice the
 sagitta of an arc), so our hit point is within ``tolerance + chord`` of the
@@ -19,8 +19,8 @@ import pytest
 import meshes
 import schemes
 from ray_helpers import is_grazing, random_rays
-from schemes.metrics import chordal_error
-from schemes.ray import RayIntersector, intersect_ray
+from schemes.core.metrics import chordal_error
+from schemes.surface.ray import RayIntersector, intersect_ray
 
 pytestmark = pytest.mark.blender
 

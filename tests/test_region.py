@@ -1,12 +1,12 @@
-"""Splitting a subdivision surface (issue 8, part 3): schemes/region.py."""
+"""Splitting a subdivision surface (schemes/surface/region.py)."""
 
 import numpy as np
 import pytest
 
 import meshes
 import schemes
-from schemes.refine import Refiner
-from schemes.region import (SUPPORT_RINGS, chosen_child_faces, region_matches,
+from schemes.refiner.refiner import Refiner
+from schemes.surface.region import (SUPPORT_RINGS, chosen_child_faces, region_matches,
                             split_region)
 
 HALF = [0, 2, 4]                      # three faces of the cube meeting at vertex 0
@@ -44,8 +44,7 @@ def _prepared_faces(mesh, scheme, faces):
 
 
 def _origin(mesh, region):
-    from schemes.region import _prepared_face_origin
-    return _prepared_face_origin(mesh, region.source, region.prepare_step)
+    return region.source_face_origin
 
 
 @pytest.mark.parametrize("scheme", CUBE_SCHEMES)
@@ -54,7 +53,7 @@ def test_cube_halves(scheme, limit):
     """The lecture's figure: the naive halves (just their three faces) differ from
     the whole cube's surface; split_region's halves reproduce it exactly."""
     if limit and scheme in ("mid_edge", "sqrt3", "sqrt3_interpolating"):
-        pytest.skip("limit checked for the schemes the issue names")
+        pytest.skip("limit checked for the schemes the splitting tests cover")
     cube = meshes.cube()
     for half in (HALF, OTHER):
         full, wf, wp, part, pf, pp = _full_and_part(cube, scheme, half, 5, rings=0,

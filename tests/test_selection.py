@@ -7,7 +7,7 @@ import pytest
 
 import meshes
 import schemes
-from schemes.metrics import edge_face_counts, euler_characteristic
+from schemes.core.metrics import edge_face_counts, euler_characteristic
 
 ALL = sorted(schemes.SCHEMES)
 

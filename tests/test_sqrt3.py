@@ -1,4 +1,4 @@
-"""√3 (Kobbelt 2000) and interpolatory √3 (Labsik & Greiner 2000), issue 3.
+"""√3 (Kobbelt 2000) and interpolatory √3 (Labsik & Greiner 2000).
 
 No library with √3 is installed (OpenMesh and CGAL are the references of
 subdivision-rules.md §6; pymeshlab has none), so the references here are:
@@ -16,13 +16,14 @@ import pytest
 
 import meshes
 import schemes
-from schemes import sqrt3
-from schemes.refine import Level, get_scheme
-from schemes.sharpness import crease_to_sharpness
-from schemes.sqrt3_interpolating import vertex_weights
-from schemes.stencil import compose_levels
-from schemes.topology import Topology
-from schemes.triangulate import triangulate
+from schemes.catalog import sqrt3
+from schemes.catalog import get_scheme
+from schemes.refinement.level import Level
+from schemes.rules.sharpness import crease_to_sharpness
+from schemes.catalog.sqrt3_interpolating import vertex_weights
+from schemes.core.stencil import compose_levels
+from schemes.core.topology import Topology
+from schemes.refinement.triangulate import triangulate
 
 SCHEMES = ["sqrt3", "sqrt3_interpolating"]
 
@@ -498,7 +499,7 @@ def test_boundary_polygon_is_its_ternary_refinement(scheme, mask):
 
 def test_interpolating_four_point_mask_reproduces_cubics():
     t = np.array([-1.0, 0.0, 1.0, 2.0])
-    from schemes.sqrt3_interpolating import FOUR_POINT_MASK
+    from schemes.catalog.sqrt3_interpolating import FOUR_POINT_MASK
     for degree in range(4):
         assert np.isclose(np.dot(FOUR_POINT_MASK, t ** degree), (1 / 3) ** degree)
 
@@ -642,7 +643,7 @@ def test_limit_is_the_same_from_every_level(name):
 def test_local_limit_equals_refining_the_whole_mesh(name, boundary):
     """local_limit after d steps equals the masks after refining the whole mesh
     d steps: exactness where it stops early, and a faithful neighbourhood.  The
-    faces of the tracked vertices alone (rings = 0, what limit.py keeps) are
+    faces of the tracked vertices alone (rings = 0, what local_limit.py keeps) are
     not enough for √3."""
     mesh = creased(triangulate(meshes.ALL[name]()), seed=5)
     mesh.edge_creases[:3] = [1.0, 0.6, 0.5]

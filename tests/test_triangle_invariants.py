@@ -1,4 +1,4 @@
-"""Invariants every triangle scheme keeps (issue 3), on closed and open meshes,
+"""Invariants every triangle scheme keeps, on closed and open meshes,
 with and without creases."""
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 
 import meshes
 import schemes
-from schemes.triangulate import triangulate
+from schemes.refinement.triangulate import triangulate
 
 TRIANGLE_SCHEMES = ["loop", "butterfly", "sqrt3", "sqrt3_interpolating"]
 INTERPOLATING = {"butterfly", "sqrt3_interpolating"}

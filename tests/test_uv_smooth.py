@@ -1,4 +1,4 @@
-"""UV smoothing modes (schemes/fvar.py) without Blender: options, analytic facts.
+"""UV smoothing modes (schemes/refinement/fvar.py) without Blender: options, analytic facts.
 
 Facts checked:
 - every mode reproduces affine UVs: with one seamless island that is an affine
@@ -17,7 +17,7 @@ import pytest
 
 import meshes
 import schemes
-from schemes.fvar import FVarRefinement, uv_groups
+from schemes.refinement.fvar import FVarRefinement, uv_groups
 
 MODES = schemes.UV_SMOOTH_MODES
 FVAR_SCHEMES = ["catmull_clark", "loop", "butterfly", "kobbelt"]

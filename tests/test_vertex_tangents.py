@@ -1,4 +1,4 @@
-"""Exact limit normals at vertices that get no patch (schemes/vertex_tangents.py).
+"""Exact limit normals at vertices that get no patch (schemes/surface/vertex_tangents.py).
 
 The reference is independent of the evaluator's patches and of the
 eigen-analysis: the faces around the vertex are refined on their own, level
@@ -14,7 +14,7 @@ import pytest
 
 import meshes
 import schemes
-from schemes.limit import sub_level
+from schemes.refinement.local_limit import sub_level
 
 SCHEMES = ["catmull_clark", "loop"]
 
@@ -149,7 +149,7 @@ def test_normals_where_no_patch_reaches_are_the_limit_of_deep_subdivision(name, 
     mesh = CASES[name]()
     ev = schemes.LimitEvaluator(mesh, scheme, boundary=boundary)
     pm = ev.patch_mesh
-    features = schemes.evaluate.feature_vertices(
+    features = schemes.surface.evaluate.feature_vertices(
         schemes.Refiner(mesh, scheme, ev.patch_level, boundary=boundary))
     topology = schemes.Topology.of_mesh(pm)
     corners = np.flatnonzero(features[topology.corner_verts])
@@ -180,7 +180,7 @@ def test_catmull_clark_boundary_normals_match_deep_subdivision_closely(name):
     ev = schemes.LimitEvaluator(CASES[name](), "catmull_clark")
     pm = ev.patch_mesh
     topology = schemes.Topology.of_mesh(pm)
-    features = schemes.evaluate.feature_vertices(schemes.Refiner(pm, "catmull_clark", 0))
+    features = schemes.surface.evaluate.feature_vertices(schemes.Refiner(pm, "catmull_clark", 0))
     corners = np.flatnonzero(features[topology.corner_verts])
     faces, vertices = topology.corner_faces[corners], topology.corner_verts[corners]
     params = ev.rules.CORNER_PARAMS[corners - topology.face_offsets[faces]]

@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 import schemes  # noqa: E402
-from schemes.obj_io import read_obj, write_obj  # noqa: E402
+from schemes.core.obj_io import read_obj, write_obj  # noqa: E402
 
 
 def sample_mesh():

@@ -22,7 +22,7 @@ from addon_package import PACKAGE, load_addon  # noqa: E402,F401
 def read_cage(source, object_name=None):
     """(PolyMesh, label) from an OBJ or from a mesh object in a .blend."""
     load_addon()
-    from subdivision_schemes.schemes.obj_io import read_obj
+    from subdivision_schemes.schemes.core.obj_io import read_obj
 
     source = Path(source)
     if source.suffix.lower() == ".obj":

@@ -74,7 +74,7 @@ def draw_carrier(layout, context, obj, mod):
         sub.prop(settings, "adaptive_max_level")
         if settings.use_adaptive and context.scene.camera is None:
             adaptive.label(text="No active camera: uniform viewport levels", icon='INFO')
-    scheme = live.schemes.refine.get_scheme(settings.scheme)
+    scheme = live.schemes.catalog.get_scheme(settings.scheme)
     for option in scheme.options:
         layout.prop(settings, live.option_property(scheme.name, option))
     advanced = layout.column()

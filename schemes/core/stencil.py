@@ -1,0 +1,213 @@
+"""Stencil tables: sparse child-from-parent weights.
+
+A ``Stencil`` is a sparse matrix S in coordinate form (rows, cols, weights,
+duplicates allowed and summed) with child = S @ parent.  It applies to any
+(N, k) array of per-point data, and stencils compose across levels, as
+OpenSubdiv's ``Far::StencilTable`` or the matrix ``S`` of libigl's ``loop()``.
+
+A ``LevelStencil`` is one refinement step in two stages, the way OpenSubdiv's
+primvar refiner computes face points before the edge and vertex points that
+use them: ``aux = A @ parent``, then ``child = M @ [parent; aux]``.  This keeps
+the tables about half as large as the expanded child-from-parent matrix.
+``LevelStencil.to_stencil()`` gives that expanded matrix.
+"""
+
+import numpy as np
+
+from .mesh import INDEX, REAL
+
+
+class Stencil:
+    """child = S @ parent, with S (n_rows, n_cols) stored as coordinates.
+
+    The coordinates are kept in blocks, each covering a range of rows, so a
+    stencil assembled from several masks is never copied into one array and
+    each block's sum is written straight into its rows.
+    """
+
+    __slots__ = ("blocks", "n_rows", "n_cols", "_flat")
+
+    def __init__(self, rows, cols, weights, n_rows, n_cols):
+        self.n_rows = int(n_rows)
+        self.n_cols = int(n_cols)
+        self.blocks = [_block(rows, cols, weights, 0, self.n_rows)]
+        self._flat = None
+
+    @classmethod
+    def concatenate(cls, parts, n_rows, n_cols):
+        """One stencil from parts ``(rows, cols, weights)``, or
+        ``(local_rows, cols, weights, row_start, row_count)`` for a part whose
+        rows all lie in ``row_start:row_start + row_count``."""
+        stencil = cls.empty(n_rows, n_cols)
+        stencil.blocks = [_block(*part) if len(part) == 5
+                          else _block(*part, 0, stencil.n_rows) for part in parts]
+        return stencil
+
+    @classmethod
+    def empty(cls, n_rows, n_cols):
+        return cls(np.zeros(0, INDEX), np.zeros(0, INDEX), np.zeros(0, REAL),
+                   n_rows, n_cols)
+
+    @classmethod
+    def identity(cls, n):
+        index = np.arange(n, dtype=INDEX)
+        return cls(index, index, np.ones(n, REAL), n, n)
+
+    def _coordinates(self):
+        if self._flat is None:
+            if len(self.blocks) == 1 and self.blocks[0][0] == 0:
+                _, _, rows, cols, weights = self.blocks[0]
+            else:
+                rows = np.concatenate([start + local for start, _, local, _, _ in self.blocks])
+                cols = np.concatenate([block[3] for block in self.blocks])
+                weights = np.concatenate([block[4] for block in self.blocks])
+            self._flat = (rows, cols, weights)
+        return self._flat
+
+    @property
+    def rows(self):
+        return self._coordinates()[0]
+
+    @property
+    def cols(self):
+        return self._coordinates()[1]
+
+    @property
+    def weights(self):
+        return self._coordinates()[2]
+
+    @property
+    def nnz(self):
+        return sum(len(block[2]) for block in self.blocks)
+
+    def apply(self, values):
+        """S @ values for values of shape (n_cols,) or (n_cols, k)."""
+        values = np.asarray(values)
+        if values.shape[0] != self.n_cols:
+            raise ValueError(f"stencil reads {self.n_cols} points, got {values.shape[0]}")
+        if values.ndim == 1:
+            return self.apply_columns(values[None, :].astype(REAL))[0]
+        flat = values.reshape(values.shape[0], int(np.prod(values.shape[1:])))
+        columns = np.ascontiguousarray(flat.T, dtype=REAL)
+        return self.apply_columns(columns).T.reshape((self.n_rows,) + values.shape[1:])
+
+    def apply_columns(self, columns):
+        """S applied to each row of ``columns`` (k, n_cols) -> (k, n_rows)."""
+        out = np.zeros((columns.shape[0], self.n_rows), dtype=REAL)
+        for start, count, rows, cols, weights in self.blocks:
+            target = out[:, start:start + count]
+            for k, column in enumerate(columns):
+                target[k] += np.bincount(rows, weights * column[cols], minlength=count)
+        return out
+
+    def coalesced(self, tolerance=0.0):
+        """The same matrix with one entry per (row, col), sorted, tiny ones dropped."""
+        keys = self.rows * INDEX(max(self.n_cols, 1)) + self.cols
+        unique, inverse = np.unique(keys, return_inverse=True)
+        weights = np.bincount(inverse.reshape(-1), self.weights, minlength=len(unique))
+        keep = np.abs(weights) > tolerance
+        unique, weights = unique[keep], weights[keep]
+        return Stencil(unique // max(self.n_cols, 1), unique % max(self.n_cols, 1),
+                       weights, self.n_rows, self.n_cols)
+
+    def compose(self, first):
+        """The stencil of ``self`` applied after ``first``: (self @ first)."""
+        if first.n_rows != self.n_cols:
+            raise ValueError("stencil sizes do not chain")
+        a = self.coalesced()
+        b = first.coalesced()
+        starts = np.searchsorted(b.rows, np.arange(b.n_rows + 1))
+        counts = starts[1:] - starts[:-1]
+        per_entry = counts[a.cols]
+        rows = np.repeat(a.rows, per_entry)
+        base = np.repeat(starts[a.cols] - np.cumsum(per_entry) + per_entry, per_entry)
+        picks = base + np.arange(len(rows))
+        weights = np.repeat(a.weights, per_entry) * b.weights[picks]
+        return Stencil(rows, b.cols[picks], weights, a.n_rows, b.n_cols).coalesced()
+
+    def take_rows(self, rows):
+        """The stencil restricted to ``rows`` (distinct), renumbered 0..len(rows)-1
+        in that order."""
+        row_map = np.full(self.n_rows, -1, INDEX)
+        row_map[rows] = np.arange(len(rows))
+        new_rows = row_map[self.rows]
+        keep = new_rows >= 0
+        return Stencil(new_rows[keep], self.cols[keep], self.weights[keep],
+                       len(rows), self.n_cols)
+
+    def to_dense(self):
+        dense = np.zeros((self.n_rows, self.n_cols))
+        np.add.at(dense, (self.rows, self.cols), self.weights)
+        return dense
+
+    def row_sums(self):
+        return np.bincount(self.rows, self.weights, minlength=self.n_rows)
+
+    def __repr__(self):
+        return f"Stencil({self.n_rows} x {self.n_cols}, {self.nnz} entries)"
+
+
+class LevelStencil:
+    """One refinement step: aux = A @ parent, child = M @ [parent; aux]."""
+
+    __slots__ = ("aux", "main")
+
+    def __init__(self, main, aux=None):
+        self.main = main
+        self.aux = aux
+
+    @property
+    def n_parent(self):
+        return self.main.n_cols - (self.aux.n_rows if self.aux is not None else 0)
+
+    @property
+    def n_child(self):
+        return self.main.n_rows
+
+    def apply(self, values):
+        """Child values from parent values, (n_parent, ...) -> (n_child, ...)."""
+        values = np.asarray(values, dtype=REAL)
+        shape = values.shape[1:]
+        columns = np.ascontiguousarray(values.reshape(len(values), int(np.prod(shape))).T)
+        out = self.apply_columns(columns)
+        return out.T.reshape((self.n_child,) + shape)
+
+    def apply_columns(self, columns):
+        """The step on data stored one row per component: (k, n_parent) -> (k, n_child)."""
+        if self.aux is not None:
+            columns = np.concatenate([columns, self.aux.apply_columns(columns)], axis=1)
+        return self.main.apply_columns(columns)
+
+    def to_stencil(self):
+        """The expanded child-from-parent stencil."""
+        if self.aux is None:
+            return self.main.coalesced()
+        n = self.n_parent
+        on_parent = self.main.cols < n
+        direct = Stencil(self.main.rows[on_parent], self.main.cols[on_parent],
+                         self.main.weights[on_parent], self.main.n_rows, n)
+        via = Stencil(self.main.rows[~on_parent], self.main.cols[~on_parent] - n,
+                      self.main.weights[~on_parent], self.main.n_rows, self.aux.n_rows)
+        expanded = via.compose(self.aux)
+        return Stencil.concatenate(
+            [(direct.rows, direct.cols, direct.weights),
+             (expanded.rows, expanded.cols, expanded.weights)],
+            self.main.n_rows, n).coalesced()
+
+    @property
+    def nnz(self):
+        return self.main.nnz + (self.aux.nnz if self.aux is not None else 0)
+
+
+def _block(rows, cols, weights, row_start, row_count):
+    return (int(row_start), int(row_count), np.ascontiguousarray(rows, dtype=INDEX),
+            np.ascontiguousarray(cols, dtype=INDEX), np.ascontiguousarray(weights, dtype=REAL))
+
+
+def compose_levels(levels):
+    """One child-from-base stencil for a list of LevelStencil or Stencil steps."""
+    total = None
+    for step in levels:
+        table = step.to_stencil() if isinstance(step, LevelStencil) else step.coalesced()
+        total = table if total is None else table.compose(total)
+    return total

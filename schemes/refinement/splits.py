@@ -1,0 +1,194 @@
+"""Split patterns: the child topology of one refinement step.
+
+A split builds the child mesh from the parent's structure by index
+arithmetic alone (no sorting), so refined levels cost O(corners).  Each split
+also returns where every child element comes from (for attributes and
+creases) and the linear face-varying stencil that carries UVs.
+"""
+
+import numpy as np
+
+from ..core.mesh import INDEX
+from ..core.stencil import LevelStencil, Stencil
+from ..core.topology import Topology
+
+
+class Split:
+    """The child topology of one step, and where each child element comes from.
+
+    The origin maps (``face_origin()`` etc.) and the per-corner stencil are
+    made on request: most calls carry no attributes.
+    """
+
+    def __init__(self, topology, face_origin, edge_origin, point_origin, corner_origin,
+                 corner_stencil, child_edge_sources, child_point_sources):
+        self.topology = topology
+        self.face_origin = face_origin          # () -> (F',) parent face of each child face
+        self.edge_origin = edge_origin          # () -> (E',) parent edge, -1 if new
+        self.point_origin = point_origin        # () -> (N',) one parent vertex per point
+        self.corner_origin = corner_origin      # () -> (C',) one parent corner per corner
+        self.corner_stencil = corner_stencil    # () -> LevelStencil for per-corner data
+        self._edge_sources = child_edge_sources    # (parent edge values) -> child values
+        self._point_sources = child_point_sources  # (parent vertex values) -> child values
+
+    def inherit_edge_values(self, values):
+        """Per-edge values for the child edges: halves inherit, new edges get 0."""
+        if not np.any(values):
+            return np.zeros(self.topology.n_edges)
+        return self._edge_sources(values)
+
+    def inherit_point_values(self, values):
+        """Per-vertex values for the child points: vertex points inherit, others 0."""
+        if not np.any(values):
+            return np.zeros(self.topology.n_vertices)
+        return self._point_sources(values)
+
+
+def face_point_stencil(topology, row_offset=0):
+    """Face centroids as a stencil on the face's vertices (subdivision-rules.md §1.1)."""
+    weights = 1.0 / np.repeat(topology.face_sizes, topology.face_sizes)
+    return (topology.corner_faces + row_offset, topology.corner_verts, weights)
+
+
+def quad_split(parent):
+    """Catmull-Clark's split: every m-gon becomes m quads.
+
+    Child points are numbered [vertex points (N) | edge points (E) | face points (F)],
+    so the original vertices keep their indices.  Child face c comes from parent
+    corner c and is (vertex, edge point of its outgoing edge, face point,
+    edge point of its incoming edge).  Child edges are the two halves of each
+    parent edge (2e at edges[e, 0], 2e + 1 at edges[e, 1]) followed by one
+    edge per corner from the outgoing edge's point to the face point.
+    """
+    n, n_edges, n_faces, n_corners = (parent.n_vertices, parent.n_edges,
+                                      parent.n_faces, parent.n_corners)
+    corners = np.arange(n_corners, dtype=INDEX)
+    prv = parent.prev_corners()
+    cv, ce, cf = parent.corner_verts, parent.corner_edges, parent.corner_faces
+    out_edge, in_edge = ce, ce[prv]
+    face_point = n + n_edges + cf
+
+    corner_verts = np.stack([cv, n + out_edge, face_point, n + in_edge], axis=1).reshape(-1)
+    half_out = 2 * out_edge + (parent.edges[out_edge, 0] != cv)
+    half_in = 2 * in_edge + (parent.edges[in_edge, 0] != cv)
+    corner_edges = np.stack([half_out, 2 * n_edges + corners, 2 * n_edges + prv, half_in],
+                            axis=1).reshape(-1)
+
+    edge_points = n + np.arange(n_edges, dtype=INDEX)
+    halves = np.stack([parent.edges[:, 0], edge_points, edge_points, parent.edges[:, 1]],
+                      axis=1).reshape(-1, 2)
+    spokes = np.stack([n + out_edge, face_point], axis=1)
+    edges = np.concatenate([halves, spokes])
+
+    child = Topology(n + n_edges + n_faces, 4 * np.arange(n_corners + 1, dtype=INDEX),
+                     corner_verts, edges, corner_edges, check=False)
+    child.uniform_face_size = 4
+    extra_points = n_edges + n_faces
+
+    def edge_origin():
+        return np.concatenate([np.repeat(np.arange(n_edges, dtype=INDEX), 2),
+                               np.full(n_corners, -1, INDEX)])
+
+    def point_origin():
+        return np.concatenate([np.arange(n, dtype=INDEX), parent.edges[:, 0],
+                               cv[parent.face_offsets[:-1]]])
+
+    return Split(child, lambda: cf, edge_origin, point_origin,
+                 lambda: np.repeat(corners, 4), lambda: _quad_corner_stencil(parent, prv),
+                 lambda values: np.concatenate([np.repeat(values, 2), np.zeros(n_corners)]),
+                 lambda values: np.concatenate([values, np.zeros(extra_points)]))
+
+
+def _quad_corner_stencil(parent, prv):
+    """Per-corner data, linearly: the child corners of corner c read
+    (c, midpoint of c and next, face mean, midpoint of prev and c)."""
+    n_corners = parent.n_corners
+    corners = np.arange(n_corners, dtype=INDEX)
+    nxt = parent.next_corners()
+    child = 4 * corners
+    half = np.full(n_corners, 0.5)
+    one = np.ones(n_corners)
+    means = (parent.corner_faces, corners, 1.0 / np.repeat(parent.face_sizes,
+                                                          parent.face_sizes))
+    aux = Stencil(*means, parent.n_faces, n_corners)
+    main = Stencil.concatenate([
+        (child, corners, one),
+        (child + 1, corners, half), (child + 1, nxt, half),
+        (child + 2, n_corners + parent.corner_faces, one),
+        (child + 3, prv, half), (child + 3, corners, half),
+    ], 4 * n_corners, n_corners + parent.n_faces)
+    return LevelStencil(main, aux)
+
+
+def triangle_split(parent):
+    """Loop's 1-to-4 split of an all-triangle mesh.
+
+    Child points are [vertex points (N) | edge points (E)].  Parent face f with
+    corners c0, c1, c2 gives child faces 4f + i = (v_i, edge point of c_i's
+    outgoing edge, edge point of c_i's incoming edge) for i = 0, 1, 2 and
+    4f + 3 = the middle triangle of the three edge points.  Child edges are the
+    halves of each parent edge (2e at edges[e, 0], 2e + 1 at edges[e, 1]) and,
+    per corner c, the edge across c's corner triangle (2E + c).
+    """
+    n, n_edges, n_faces, n_corners = (parent.n_vertices, parent.n_edges,
+                                      parent.n_faces, parent.n_corners)
+    corners = np.arange(n_corners, dtype=INDEX)
+    prv, nxt = parent.prev_corners(), parent.next_corners()
+    cv, ce = parent.corner_verts, parent.corner_edges
+    out_edge, in_edge = ce, ce[prv]
+    half_out = 2 * out_edge + (parent.edges[out_edge, 0] != cv)
+    half_in = 2 * in_edge + (parent.edges[in_edge, 0] != cv)
+    inner = 2 * n_edges + corners
+
+    corner_tris = np.stack([cv, n + out_edge, n + in_edge], axis=1).reshape(n_faces, 3, 3)
+    corner_tri_edges = np.stack([half_out, inner, half_in], axis=1).reshape(n_faces, 3, 3)
+    middle = (n + out_edge).reshape(n_faces, 1, 3)
+    middle_edges = (2 * n_edges + nxt).reshape(n_faces, 1, 3)
+    corner_verts = np.concatenate([corner_tris, middle], axis=1).reshape(-1)
+    corner_edges = np.concatenate([corner_tri_edges, middle_edges], axis=1).reshape(-1)
+
+    edge_points = n + np.arange(n_edges, dtype=INDEX)
+    halves = np.stack([parent.edges[:, 0], edge_points, edge_points, parent.edges[:, 1]],
+                      axis=1).reshape(-1, 2)
+    edges = np.concatenate([halves, np.stack([n + out_edge, n + in_edge], axis=1)])
+    child = Topology(n + n_edges, 3 * np.arange(4 * n_faces + 1, dtype=INDEX),
+                     corner_verts, edges, corner_edges, check=False)
+    child.uniform_face_size = 3
+
+    def face_origin():
+        return np.repeat(np.arange(n_faces, dtype=INDEX), 4)
+
+    def edge_origin():
+        return np.concatenate([np.repeat(np.arange(n_edges, dtype=INDEX), 2),
+                               np.full(n_corners, -1, INDEX)])
+
+    def point_origin():
+        return np.concatenate([np.arange(n, dtype=INDEX), parent.edges[:, 0]])
+
+    def corner_origin():
+        base = corners.reshape(n_faces, 3)
+        return np.concatenate([np.repeat(base, 3, axis=1).reshape(n_faces, 3, 3),
+                               base.reshape(n_faces, 1, 3)], axis=1).reshape(-1)
+
+    return Split(child, face_origin, edge_origin, point_origin, corner_origin,
+                 lambda: _triangle_corner_stencil(parent, prv, nxt),
+                 lambda values: np.concatenate([np.repeat(values, 2), np.zeros(n_corners)]),
+                 lambda values: np.concatenate([values, np.zeros(n_edges)]))
+
+
+def _triangle_corner_stencil(parent, prv, nxt):
+    """Per-corner data, linearly: corner triangle of c reads (c, mid(c, next),
+    mid(prev, c)); the middle triangle reads the three edge midpoints."""
+    n_corners, n_faces = parent.n_corners, parent.n_faces
+    corners = np.arange(n_corners, dtype=INDEX)
+    local = corners % 3
+    face = corners // 3
+    corner_tri = 12 * face + 3 * local          # first child corner of c's corner triangle
+    middle = 12 * face + 9 + local              # c's slot in the middle triangle
+    half = np.full(n_corners, 0.5)
+    return LevelStencil(Stencil.concatenate([
+        (corner_tri, corners, np.ones(n_corners)),
+        (corner_tri + 1, corners, half), (corner_tri + 1, nxt, half),
+        (corner_tri + 2, prv, half), (corner_tri + 2, corners, half),
+        (middle, corners, half), (middle, nxt, half),
+    ], 12 * n_faces, n_corners))

@@ -1,0 +1,587 @@
+"""Where a scheme's limit surface can lie: the control box, expanded by L - 1.
+
+Sources: ../shared/reference/lecture-subdivision-surfaces.txt ("Bounding
+boxes and convex hulls for subdivision surfaces"), subdivision-rules.md §9.4.
+
+The bound
+---------
+Every limit point (and, for the schemes here, every vertex of every level) is
+an affine combination of the control points, p = Σ_i N_i P_i with Σ_i N_i = 1
+(every mask sums to 1), where N_i(t) are the scheme's basis functions at the
+point's parameter t.  Let L = sup_t Σ_i |N_i(t)| (the Lebesgue constant of
+the limit operator: its norm from ℓ∞ control data to sup-norm limit data).
+Take c, the centre of the control points' axis-aligned box, and h its
+half-extent per axis.  Because Σ N_i = 1,
+
+    p - c = Σ_i N_i (P_i - c),   so   |p_x - c_x| <= Σ_i |N_i| |P_ix - c_x| <= L h_x
+
+for each axis, hence **p ∈ c ± L·h**: the control box expanded by (L - 1)·h
+on every side.  That is the lecture's "expanded unilaterally by a ratio of
+(L - 1)" read on the box, and it is sharp for the data that maximise Σ|N_i|
+(P_ix = ±h_x with the signs of N_i).  Schemes with non-negative weights have
+Σ|N_i| = Σ N_i = 1, L = 1, and the box itself (indeed the convex hull).
+
+For the convex *hull* the "scale the hull by L about a centre" reading is
+only sound for centrally symmetric hulls.  The sound hull statement: split
+N = N⁺ - N⁻ with a = ΣN⁺, b = ΣN⁻, a - b = 1, a + b <= L, so b <= (L - 1)/2
+and p = a H⁺ - b H⁻ = H⁺ + b (H⁺ - H⁻) with H± in the hull H:
+p ∈ H ⊕ ((L - 1)/2)(H ⊖ H).  For a box H ⊖ H is the box of half-extent 2h,
+which gives the same c ± L h as above.  Only the box is implemented.
+
+Computing L from the scheme's own masks
+----------------------------------------
+``lebesgue_constant`` refines a set of *configurations* (``configurations``:
+fans of triangles (triangle schemes) or of quads (quad schemes) around a
+vertex of interior valence 3..16 and boundary vertices of 1..6 sectors, both
+boundary modes; crease pairs splitting a ring into halves and into 1 | n-1,
+darts and three-crease corners at valences 3..8 with crease 1.0 (sharpness
+10) and 0.3 (0.9, blending at once); creases ending at a boundary (1.0 and
+0.5); vertex creases 1.0 and 0.5; small closed polyhedra whose irregular
+vertices are adjacent (the cube, a capped pentagonal prism, bipyramids),
+triangulated or quadrangulated as the scheme's own ``prepare`` does; ``full=True`` adds crease 0.5 and valences 9 and 10 to the crease
+patterns, and the tests check that it finds nothing above ``L``)
+with the scheme's own refinement steps (``scheme.refine``), and
+reads the composed child-from-cage stencil rows:
+
+- if every step stencil (and the limit stencil) of the first ``CHECK_LEVELS``
+  levels has non-negative weights, every composed row is a convex
+  combination, and so is the limit: L = 1 exactly.  That is the case for
+  simple, catmull_clark, loop (both β), sqrt3, doo_sabin (both weight rules)
+  and mid_edge.
+- otherwise the scheme (butterfly, sqrt3_interpolating, kobbelt) interpolates:
+  every vertex of level k lies on the limit surface, so row r of the level-k
+  stencil is N_i(t_r) sampled at the level-k parameters, and
+  L_k = max_r Σ_i |S_k[r, i]| is a lower bound of L that grows with k as the
+  samples nest.  (A scheme with negative weights whose limit stencil is not
+  the identity would be sampled through its limit stencil; there is none.)
+
+The samples are taken where they matter and only there: after each step the
+refined mesh is trimmed to the faces that descend from the faces within two
+rings of each configuration's centre vertex (the *region*) plus a band of
+``RING_MARGIN`` rings around it, so that every kept vertex still has the
+stencil it has in the whole mesh (the band is wider than the reach of the
+masks' artificial-boundary effect; ``tests/test_bounds.py`` checks the rows
+against untrimmed refinement; one sector suffices for a smooth fan, which is
+n-fold symmetric).  Region faces that cannot hold a value above the running
+maximum are dropped (``_keep``: face max + PRUNE_FACTOR * |discrete
+Laplacian| below it): Σ|N_i| = max over sign patterns σ of Σ σ_i N_i, a
+maximum of smooth subdivision functions, so its kinks point down and its
+peaks are smooth peaks, whose rise above the nearest sample the Laplacian
+bounds.  Regions far from every feature see the regular Lebesgue function,
+which each configuration's regular neighbourhood samples.
+
+Convergence and margin: refine until the running maximum grows by less than
+``TOLERANCE`` (1e-4) on two consecutive levels (at least ``MIN_LEVELS``).
+Near a smooth peak of a C^{1,α} function the sampling gap at spacing h is
+O(h^{1+α}), so the increments d_k shrink at least geometrically with ratio
+q <= 1/2 per halving of h (observed: 1/4 .. 1/2); the rest of the series is
+then d_K q/(1 - q) <= d_K.  The returned value is L_K + MARGIN_FACTOR (= 4)
+times that geometric tail, estimated with the observed ratio clipped to
+[1/2, 0.9] (at least 4 d_K), plus an absolute 1e-4 floor.  With the
+tolerance of 1e-4 that is a few 1e-4 above the sampled value.
+
+What it cannot promise: L is a supremum over *all* local configurations, and
+the configurations are a finite set.  A mesh with a configuration not in
+the set (a valence above 16, two extraordinary vertices next to each other in
+a way the set does not contain, unusual crease layouts) may exceed it a
+little (found: interpolatory √3 on ``tests/meshes.mixed_closed`` before its
+triangulation was added to the set).  ``limit_bounds`` on such meshes is the
+bound of the configurations' L, not a proof; ``mesh_lebesgue_constant(mesh,
+scheme)`` adds the mesh itself as a configuration.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from ..catalog import get_scheme
+from ..catalog.base import QuadSplitScheme
+from ..catalog.curves import curve_stencil
+from ..core.errors import OptionError
+from ..core.mesh import INDEX, REAL, PolyMesh
+from ..core.stencil import Stencil
+from ..core.topology import Topology
+from ..refinement.local_limit import sub_level
+from ..refinement.triangulate import triangulate
+from ..refiner.refiner import Refiner, quadrangulate
+
+__all__ = ["lebesgue_constant", "expansion", "control_bounds", "limit_bounds",
+           "lebesgue_samples", "nonnegative", "mesh_lebesgue_constant", "configurations", "curve_lebesgue_constant"]
+
+TOLERANCE = 1e-4        # stop when the sampled max grows by less, twice
+MIN_LEVELS = 4
+MAX_LEVELS = 14
+CHECK_LEVELS = 3        # levels over which the non-negativity of every step is checked
+RING_MARGIN = 3         # rings kept around the sampled region (exact: tests)
+PRUNE_FACTOR = 2.0      # see _keep
+MARGIN_FACTOR = 4.0
+ABSOLUTE_MARGIN = 1e-4
+NEGATIVE = -1e-12       # weights below this are negative (round-off above)
+
+_cache = {}
+_mesh_cache = {}
+_REFINER_KEYS = ("boundary", "limit", "use_creases", "max_faces", "uv_smooth", "levels",
+                 "limit_normals")
+
+
+# ------------------------------------------------------------------ public API
+def lebesgue_constant(scheme, **options):
+    """L = sup_t Σ_i |N_i(t)| of ``scheme`` with its ``options`` (>= 1; exactly 1
+    for non-negative schemes), from the scheme's own masks (module docstring).
+
+    Refiner keywords (``boundary``, ``limit``, ...) are accepted and ignored:
+    L is taken over both boundary modes and with creases.  Cached per
+    (scheme, options)."""
+    key = _key(scheme, options)
+    if key not in _cache:
+        _cache[key] = lebesgue_samples(scheme, **dict(key[1]))["L"]
+    return _cache[key]
+
+
+def mesh_lebesgue_constant(mesh, scheme, *, boundary="edge_only", **options):
+    """max(``lebesgue_constant``, L sampled on ``mesh`` itself as a configuration):
+    for a mesh whose local configurations the fixed set may not contain
+    (irregular vertices next to each other, unusual creases).  Costs a sampling
+    run on the whole mesh (cached per topology, creases, boundary and options)."""
+    key = (_key(scheme, options), boundary, mesh.n_vertices, mesh.face_offsets.tobytes(),
+           mesh.corner_verts.tobytes(), mesh.edge_creases.tobytes(),
+           mesh.vertex_creases.tobytes())
+    if key not in _mesh_cache:
+        L = lebesgue_constant(scheme, **options)
+        checked = dict(key[0][1])
+        if L > 1.0:
+            result = _run(get_scheme(scheme), checked, boundary, mesh, None,
+                          levels=MAX_LEVELS)
+            L = max(L, result["sampled"][-1] + _margin(result["sampled"]))
+        _mesh_cache[key] = L
+    return _mesh_cache[key]
+
+
+def expansion(scheme, **options):
+    """L - 1: how far, in half-extents, the limit can leave the control box (0.0
+    for schemes with non-negative weights)."""
+    return lebesgue_constant(scheme, **options) - 1.0
+
+
+def control_bounds(points, L):
+    """(lo, hi): the axis-aligned box centre ± L * half-extent of ``points`` (n, 3)
+    (the points' box expanded by (L - 1) * half-extent on each side)."""
+    points = np.asarray(points, dtype=REAL)
+    if points.ndim != 2 or len(points) == 0:
+        raise OptionError(f"control_bounds needs (n, d) points with n > 0, got shape "
+                          f"{points.shape}")
+    L = float(L)
+    if not L >= 1.0:
+        raise OptionError(f"L must be >= 1, got {L}")
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    return centre - L * half, centre + L * half
+
+
+def limit_bounds(mesh, scheme, **options):
+    """(lo, hi) holding ``scheme``'s limit surface of ``mesh`` (and, for every
+    scheme here, every vertex of every level): ``control_bounds`` of the cage
+    with the scheme's ``lebesgue_constant``."""
+    return control_bounds(mesh.positions, lebesgue_constant(scheme, **options))
+
+
+def _key(scheme, options):
+    options = {k: v for k, v in options.items() if k not in _REFINER_KEYS}
+    checked = get_scheme(scheme).check_options(dict(options))
+    return scheme, tuple(sorted((k, v) for k, v in checked.items()
+                                if not k.startswith("_")))
+
+
+# ------------------------------------------------------------- configurations
+def _fan(n, closed, quads, rings=4, creases=(), crease=1.0, vertex_crease=0.0, seed=0):
+    """A fan of ``n`` sectors around vertex 0: triangular-lattice wedges (or
+    rings x rings quad grids), closed (interior valence n, or 2n... see below)
+    or open (a boundary vertex with n sectors).  ``creases``: ray indices whose
+    edges get ``crease``."""
+    rng = np.random.default_rng(seed)
+    step = 2 * np.pi / n if closed else 1.6 * np.pi / n
+    rays = n if closed else n + 1
+    index, positions = {}, [np.zeros(3)]
+
+    def point(j, a, b):
+        """Index of a * e_j + b * e_{j+1} in sector j."""
+        if a == 0 and b == 0:
+            return 0
+        if b == 0:
+            key = ("ray", j % rays if closed else j, a)
+        elif a == 0:
+            key = ("ray", (j + 1) % rays if closed else j + 1, b)
+        else:
+            key = ("in", j, a, b)
+        if key not in index:
+            index[key] = len(positions)
+            u = np.array([math.cos(step * j), math.sin(step * j), 0.0])
+            v = np.array([math.cos(step * (j + 1)), math.sin(step * (j + 1)), 0.0])
+            positions.append(a * u + b * v + [0, 0, 0.1 * rng.standard_normal()])
+        return index[key]
+
+    faces = []
+    for j in range(n):
+        for a in range(rings):
+            for b in range(rings):
+                if quads:
+                    faces.append([point(j, a, b), point(j, a + 1, b), point(j, a + 1, b + 1),
+                                  point(j, a, b + 1)])
+                elif a + b < rings:
+                    faces.append([point(j, a, b), point(j, a + 1, b), point(j, a, b + 1)])
+                    if a + b < rings - 1:
+                        faces.append([point(j, a + 1, b), point(j, a + 1, b + 1),
+                                      point(j, a, b + 1)])
+    edge_creases = {}
+    for ray in creases:
+        for a in range(rings):
+            i = 0 if a == 0 else index[("ray", ray, a)]
+            edge_creases[(i, index[("ray", ray, a + 1)])] = crease
+    vertex_creases = {0: vertex_crease} if vertex_crease else None
+    return PolyMesh.from_faces(np.array(positions), faces, edge_creases=edge_creases or None,
+                               vertex_creases=vertex_creases)
+
+
+def _cube():
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+    return PolyMesh.from_faces(corners, faces)
+
+
+def _fan_faces_per_sector(quads, rings):
+    return rings * rings
+
+
+def _region(mesh, centre, sector=None, per_sector=0, rings=2):
+    """Base faces within ``rings`` rings of ``centre`` (of sector 0 only when
+    ``sector`` is set: the fan is then n-fold symmetric and one sector is enough)."""
+    topology = Topology.of_mesh(mesh)
+    vertices = np.array([centre], INDEX)
+    for _ in range(rings - 1):
+        vertices = _face_vertices(topology, _faces_touching(topology, vertices))
+    faces = _faces_touching(topology, vertices)
+    if sector:
+        faces = faces[faces < per_sector]
+    return faces
+
+
+def configurations(quads, rings=4, full=True):
+    """[(name, mesh, region faces or None for all, boundary modes)] for triangle
+    (quads=False) or quad (quads=True) schemes (module docstring).  ``full=False``
+    is the smaller set ``lebesgue_constant`` uses; the tests check that it
+    reaches the maximum of the full set."""
+    regular = 4 if quads else 6
+    per = _fan_faces_per_sector(quads, rings)
+    both, edge = ("edge_only", "edge_and_corner"), ("edge_only",)
+    out = []
+
+    def add(name, mesh, modes, symmetric=False):
+        out.append((name, mesh, _region(mesh, 0, symmetric, per), modes))
+
+    for n in range(3, 17):
+        add(f"valence {n}", _fan(n, True, quads, rings, seed=n), edge, symmetric=True)
+    for m in range(1, 7):
+        add(f"boundary {m} sectors", _fan(m, False, quads, rings, seed=m), both)
+    values = (1.0, 0.5, 0.3) if full else (1.0, 0.3)
+    for n in (range(3, 11) if full else range(3, 9)):
+        patterns = {"crease": (0, n // 2), "crease 1|n-1": (0, 1), "dart": (0,),
+                    "corner": (0, max(1, n // 3), max(2, 2 * n // 3))}
+        for label, rays in patterns.items():
+            if len(set(rays)) < len(rays):
+                continue
+            for value in values:
+                add(f"{label} valence {n} crease {value}",
+                    _fan(n, True, quads, rings, rays, value, seed=n), edge)
+    for m in (2, 3):        # a crease ending at a boundary, with semi-sharp values
+        add(f"boundary {m} sectors crease", _fan(m, False, quads, rings, (1,), 1.0), both)
+        add(f"boundary {m} sectors crease 0.5", _fan(m, False, quads, rings, (1,), 0.5), both)
+    add("vertex crease 1", _fan(regular, True, quads, rings, vertex_crease=1.0), edge)
+    add("vertex crease 0.5", _fan(5, True, quads, rings, vertex_crease=0.5), edge)
+    for name, mesh in _polyhedra():     # irregular vertices next to each other
+        if quads and not (mesh.face_sizes == 4).all():
+            mesh = quadrangulate(mesh)[0]
+        elif not quads:
+            mesh = triangulate(mesh)
+        out.append((name, mesh, np.arange(mesh.n_faces), edge))
+    return out
+
+
+def _polyhedra():
+    """Small closed meshes whose irregular vertices touch: the cube, a prism
+    capped by a pentagon and a fan (as ``tests/meshes.mixed_closed``), and
+    bipyramids."""
+    out = [("cube", _cube())]
+    angles = np.arange(5) * 2 * np.pi / 5
+    ring = np.stack([np.cos(angles), np.sin(angles), np.zeros(5)], 1)
+    # (the geometry picks the quads' diagonals when triangulated: this one is
+    # tests/meshes.mixed_closed, whose diagonals make a worse configuration)
+    positions = np.concatenate([ring + [0, 0, -1], ring * [1.2, 0.9, 1] + [0, 0, 1],
+                                [[0.1, 0.0, 1.8]]])
+    faces = ([list(range(4, -1, -1))] + [[k, (k + 1) % 5, 5 + (k + 1) % 5, 5 + k]
+                                         for k in range(5)]
+             + [[5 + k, 5 + (k + 1) % 5, 10] for k in range(5)])
+    out.append(("capped prism", PolyMesh.from_faces(positions, faces)))
+    for n in (3, 4, 5, 7):
+        a = np.arange(n) * 2 * np.pi / n
+        positions = np.concatenate([np.stack([np.cos(a), np.sin(a), np.zeros(n)], 1),
+                                    [[0, 0, 1.0], [0, 0, -1.0]]])
+        faces = [[k, (k + 1) % n, n] for k in range(n)] + \
+            [[(k + 1) % n, k, n + 1] for k in range(n)]
+        out.append((f"bipyramid {n}", PolyMesh.from_faces(positions, faces)))
+    return out
+
+
+def _union(meshes):
+    """One PolyMesh of disjoint copies; returns (mesh, vertex offsets, face offsets)."""
+    positions, faces, creases, vcreases, offsets, face_offsets = [], [], {}, [], [], []
+    start = 0
+    for mesh in meshes:
+        offsets.append(start)
+        face_offsets.append(len(faces))
+        positions.append(mesh.positions)
+        for f in range(mesh.n_faces):
+            faces.append(mesh.corner_verts[mesh.face_offsets[f]:mesh.face_offsets[f + 1]]
+                         + start)
+        for (a, b), c in zip(mesh.edges, mesh.edge_creases):
+            if c > 0:
+                creases[(int(a) + start, int(b) + start)] = float(c)
+        vcreases.append(mesh.vertex_creases)
+        start += mesh.n_vertices
+    return (PolyMesh.from_faces(np.concatenate(positions), faces, edge_creases=creases or None,
+                                vertex_creases=np.concatenate(vcreases)),
+            np.array(offsets, INDEX), np.array(face_offsets, INDEX))
+
+
+# ------------------------------------------------------------------- sampling
+def _abs_row_sums(stencil):
+    return np.bincount(stencil.rows, np.abs(stencil.weights), minlength=stencil.n_rows)
+
+
+def _compose(a, b, width, chunk_cells=4_000_000):
+    """Rows of a @ b, with b's rows sorted and b's columns < ``width`` (small):
+    coalesced by a dense bincount per chunk of rows instead of a sort.
+
+    Each configuration's cage columns are numbered locally (0..width-1): rows of
+    one configuration never read another's points, and only each row's sum of
+    |w| is used, so the numbering need not be global."""
+    starts = np.searchsorted(b.rows, np.arange(b.n_rows + 1))
+    counts = starts[1:] - starts[:-1]
+    order = np.argsort(a.rows, kind="stable")
+    ar, ac, aw = a.rows[order], a.cols[order], a.weights[order]
+    step = max(1, chunk_cells // max(width, 1))
+    rows_out, cols_out, weights_out = [], [], []
+    for r0 in range(0, a.n_rows, step):
+        lo, hi = np.searchsorted(ar, [r0, r0 + step])
+        rows, cols, weights = ar[lo:hi], ac[lo:hi], aw[lo:hi]
+        per_entry = counts[cols]
+        total = int(per_entry.sum())
+        expanded_rows = np.repeat(rows - r0, per_entry)
+        base = np.repeat(starts[cols] - np.cumsum(per_entry) + per_entry, per_entry)
+        picks = base + np.arange(total)
+        dense = np.bincount(expanded_rows * width + b.cols[picks],
+                            np.repeat(weights, per_entry) * b.weights[picks],
+                            minlength=min(step, a.n_rows - r0) * width)
+        nonzero = np.flatnonzero(dense)
+        rows_out.append(nonzero // width + r0)
+        cols_out.append(nonzero % width)
+        weights_out.append(dense[nonzero])
+    cat = (lambda parts, dtype: np.concatenate(parts).astype(dtype) if parts
+           else np.zeros(0, dtype))
+    return Stencil(cat(rows_out, INDEX), cat(cols_out, INDEX), cat(weights_out, REAL),
+                   a.n_rows, width)
+
+
+def _faces_touching(topology, vertices):
+    mask = np.zeros(topology.n_vertices, bool)
+    mask[vertices] = True
+    return np.unique(topology.corner_faces[mask[topology.corner_verts]])
+
+
+def _face_vertices(topology, faces):
+    mask = np.zeros(topology.n_faces, bool)
+    mask[faces] = True
+    return np.unique(topology.corner_verts[mask[topology.corner_faces]])
+
+
+def _trim(level, region_faces, rings):
+    """(sub level, kept vertices, region faces in the sub level): the faces within
+    ``rings`` rings of the region's vertices."""
+    topology = level.topology
+    vertices = _face_vertices(topology, region_faces)
+    for _ in range(rings - 1):
+        vertices = _face_vertices(topology, _faces_touching(topology, vertices))
+    faces = _faces_touching(topology, vertices)
+    sub, kept = sub_level(level, vertices)
+    return sub, kept, np.flatnonzero(np.isin(faces, region_faces))
+
+
+def _is_identity(stencil):
+    s = stencil.coalesced()
+    return (s.n_rows == s.n_cols and len(s.rows) == s.n_rows
+            and np.array_equal(s.rows, s.cols) and np.allclose(s.weights, 1.0))
+
+
+def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=True,
+         rows_out=None, groups=None):
+    """Refine ``mesh`` up to ``levels`` times, sampling Σ|w| of the composed rows at
+    the vertices of the faces descending from ``region`` (base faces of the
+    prepared mesh), trimming to them plus RING_MARGIN rings after each step.
+
+    ``groups``: the first cage vertex of each disjoint configuration (columns
+    are numbered within it, see ``_compose``).
+
+    Returns dict(sampled=[running max per level], limit_identity=bool)."""
+    refiner = Refiner(mesh, scheme.name, 0, boundary=boundary, **options)
+    level, options = refiner.level, refiner.options
+    if refiner.prepare_step is not None:
+        to_base = refiner.prepare_step.to_stencil()
+    else:
+        to_base = Stencil.identity(mesh.n_vertices)
+    groups = np.zeros(1, INDEX) if groups is None else np.asarray(groups, INDEX)
+    sizes = np.diff(np.append(groups, mesh.n_vertices))
+    width = int(sizes.max())
+    local = to_base.cols - groups[np.searchsorted(groups, to_base.cols, side="right") - 1]
+    to_base = Stencil(to_base.rows, local, to_base.weights, to_base.n_rows, width)
+    region = np.arange(level.topology.n_faces, dtype=INDEX) if region is None \
+        else np.asarray(region, INDEX)
+    best, history, identity = 1.0, [], True
+    for k in range(levels):
+        level, step, _ = scheme.refine(level, boundary, options)
+        table = step.to_stencil()
+        origin = level.splits[-1].face_origin()
+        region = np.flatnonzero(np.isin(origin, region))
+        if identity and not _is_identity(scheme.limit(level, boundary, options)):
+            identity = False
+        topo = level.topology
+        region_vertices = _face_vertices(topo, region)
+        # rows: the region's vertices and their neighbours (for the Laplacian)
+        near = _face_vertices(topo, _faces_touching(topo, region_vertices)) if prune \
+            else region_vertices
+        values = np.zeros(topo.n_vertices)
+        values[near] = _abs_row_sums(_compose(table.take_rows(near), to_base, width))
+        if rows_out is not None:
+            rows_out.append((level, _compose(table, to_base, width), region_vertices))
+        best = max(best, float(values[region_vertices].max()))
+        history.append(best)
+        if prune:
+            region = region[_keep(topo, values, region, best, near)]
+        if trim:
+            level, kept, region = _trim(level, region, RING_MARGIN)
+            to_base = _compose(table.take_rows(kept), to_base, width)
+        else:
+            to_base = _compose(table, to_base, width)
+        if _converged(history):
+            break
+    return {"sampled": history, "limit_identity": identity}
+
+
+def _keep(topology, values, region, best, known):
+    """Region faces that may still hold a value above ``best``:
+    max over the face + PRUNE_FACTOR * max |Laplacian| over its vertices >= best.
+
+    The discrete Laplacian ℓ(v) - mean(ℓ of v's neighbours) measures the
+    curvature at the sampling scale h: near a quadratic peak -a x² it is a h²,
+    while the peak rises at most a (h/2)² = a h²/4 above the nearest sample; for a
+    C^{1,α} peak -|x|^{1+α} the ratio is below 0.8.  Steep but straight slopes
+    have a small Laplacian and are dropped; kinks of Σ|N_i| point down (it is a
+    maximum of smooth functions Σ σ_i N_i), so they hold no peak."""
+    cv, cf = topology.corner_verts, topology.corner_faces
+    edges = topology.edges
+    n = topology.n_vertices
+    count = np.bincount(edges.reshape(-1), minlength=n)
+    total = np.bincount(edges[:, 0], values[edges[:, 1]], minlength=n) \
+        + np.bincount(edges[:, 1], values[edges[:, 0]], minlength=n)
+    laplacian = np.zeros(n)
+    laplacian[known] = np.abs(values - total / np.maximum(count, 1))[known]
+    # (only vertices of region faces are read; their neighbours are all ``known``)
+    fmax = np.full(topology.n_faces, -np.inf)
+    flap = np.zeros(topology.n_faces)
+    np.maximum.at(fmax, cf, values[cv])
+    np.maximum.at(flap, cf, laplacian[cv])
+    return fmax[region] + PRUNE_FACTOR * flap[region] >= best - 1e-12
+
+
+def _converged(history):
+    if len(history) < max(MIN_LEVELS, 3):
+        return False
+    return history[-1] - history[-2] < TOLERANCE and history[-2] - history[-3] < TOLERANCE
+
+
+def _margin(history):
+    """The safety margin above the sampled value (module docstring)."""
+    d = np.diff([1.0] + list(history))
+    last = float(d[-1])
+    previous = float(d[-2]) if len(d) > 1 else last
+    q = 0.5 if previous <= 0 else min(max(last / previous, 0.5), 0.9)
+    return MARGIN_FACTOR * last * q / (1 - q) + ABSOLUTE_MARGIN
+
+
+def _families(scheme_obj):
+    """Which configuration families a scheme is sampled on: its native faces."""
+    return (True,) if isinstance(scheme_obj, QuadSplitScheme) else (False,)
+
+
+def nonnegative(scheme, **options):
+    """(bool, smallest weight) of every step stencil and the limit stencil over
+    CHECK_LEVELS levels on small configurations of both families, both modes."""
+    scheme_obj = get_scheme(scheme)
+    smallest = 0.0
+    for quads in (False, True):
+        small = configurations(quads, rings=1, full=False)
+        for mode in ("edge_only", "edge_and_corner"):
+            mesh = _union([m for _, m, _, modes in small if mode in modes])[0]
+            refiner = Refiner(mesh, scheme, CHECK_LEVELS, boundary=mode, **options)
+            for step in refiner.all_steps():
+                table = step.to_stencil() if hasattr(step, "to_stencil") else step.coalesced()
+                smallest = min(smallest, float(table.weights.min()))
+            try:
+                limit = scheme_obj.limit(refiner.level, mode, refiner.options)
+                smallest = min(smallest, float(limit.coalesced().weights.min()))
+            except OptionError:      # semi-sharp features still decaying (dual schemes)
+                pass
+    return smallest >= NEGATIVE, smallest
+
+
+def lebesgue_samples(scheme, *, full=False, **options):
+    """The whole computation, uncached: dict with ``L`` (with margin), ``sampled``
+    (the largest Σ|w| seen), ``history`` (running max per level and boundary mode),
+    ``nonnegative``, ``min_weight``, ``seconds``.  ``full=True`` samples the
+    larger configuration set (tests)."""
+    start = time.perf_counter()
+    scheme_obj = get_scheme(scheme)
+    options = {k: v for k, v in options.items() if k not in _REFINER_KEYS}
+    positive, smallest = nonnegative(scheme, **options)
+    if positive:
+        return {"L": 1.0, "sampled": 1.0, "history": {}, "nonnegative": True,
+                "min_weight": smallest, "seconds": time.perf_counter() - start}
+    groups = {}
+    for quads in _families(scheme_obj):
+        for name, mesh, region, modes in configurations(quads, full=full):
+            for mode in modes:
+                groups.setdefault(mode, []).append((mesh, region))
+    histories, L, sampled = {}, 1.0, 1.0
+    for mode, items in groups.items():
+        mesh, vertex_offsets, face_offsets = _union([m for m, _ in items])
+        region = np.concatenate([r + f for (_, r), f in zip(items, face_offsets)])
+        result = _run(scheme_obj, options, mode, mesh, region, levels=MAX_LEVELS,
+                      groups=vertex_offsets)
+        if not result["limit_identity"]:
+            raise NotImplementedError(f"{scheme} has negative weights and a limit "
+                                      f"stencil that is not the identity")
+        history = result["sampled"]
+        histories[mode] = history
+        sampled = max(sampled, history[-1])
+        L = max(L, history[-1] + _margin(history))
+    return {"L": L, "sampled": sampled, "history": histories, "nonnegative": False,
+            "min_weight": smallest, "seconds": time.perf_counter() - start}
+
+
+def curve_lebesgue_constant(scheme="four_point", levels=10, **kernel_options):
+    """Sampled L of a closed curve scheme (``curves.curve_stencil`` rows), for checks:
+    (list of L_k for k = 1..levels)."""
+    out = []
+    for k in range(1, levels + 1):
+        stencil = curve_stencil(12, scheme, k, closed=True, **kernel_options)
+        out.append(float(_abs_row_sums(stencil).max()))
+    return out

@@ -1,0 +1,592 @@
+"""Ray / subdivision-surface intersection by recursive splitting (the lecture's
+"Ray/surface intersection").
+
+A *part* is the control mesh of a piece of the surface: some core faces of a
+refined level plus the support rings that fix their limit surface (as
+``region.split_region`` cuts them).  The limit surface over the core lies in
+``control_bounds(part points, L)`` with ``L`` the scheme's Lebesgue constant
+(``bounds.py``), so:
+
+1. every base face is a part, bounded by its support's box (vectorised);
+2. a part whose box the ray misses, or enters beyond the best hit so far, is
+   dropped (slab test); parts are taken nearest first, in batches (``WINDOW``),
+   so the nearest hit is found early and prunes the parts behind it;
+3. a part whose control points lie within ``tolerance / (1 + L)`` of a plane is
+   flat enough: the ray is intersected with its core faces as planar polygons
+   (fan triangles);
+4. otherwise the part is refined one level and its children are regrouped by
+   parent face into sub-parts, each again a region with its rings.
+
+Everything runs on whole arrays of (ray, part) pairs, many rays at once
+(``intersect_many``): the parts split in one step are cut out as one mesh of
+disjoint pieces and refined by one ``Refiner``; their sub-parts are grown,
+bounded and tested together and cut out only when they are split in turn.
+Parts and their children are kept, so later rays reuse them.
+
+What the tolerance means: a flat part's control points lie within
+``d = tolerance / (1 + L)`` of a plane, so its control polygon does and its
+limit surface lies within ``L * d`` of the same plane; the returned point is
+therefore within ``tolerance`` of the limit surface, measured along the flat
+piece's normal (along the ray that is ``tolerance / |cos(angle to the normal)|``).
+Rays that pass within about ``tolerance`` of the surface (grazing it or a
+silhouette) may be reported as hit or miss either way.  Default tolerance:
+1e-4 x the mesh's bounding-box diagonal.  A part still not flat at
+``max_depth`` refinements is treated as flat (the answer's ``depth`` says so).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..catalog import get_scheme
+from ..core.errors import OptionError
+from ..core.mesh import INDEX, REAL, PolyMesh
+from ..core.topology import Topology
+from ..refiner.refiner import Refiner, prepare
+from ..rules.options import check_boundary
+from .bounds import lebesgue_constant
+from .region import cut_metadata, join_metadata, support_rings
+
+
+# Width of the batch taken per step, in units of the nearest box's depth along
+# the ray: wider batches make fewer, larger steps but refine parts a nearer
+# hit would have pruned (measured with bench/bench_ray.py: 2..4 is best).
+WINDOW = 4.0
+
+
+@dataclass
+class RayHit:
+    t: float                 # distance from the origin along the unit direction
+    point: np.ndarray        # (3,)
+    normal: np.ndarray       # (3,) unit normal of the flat piece hit (face winding)
+    face: int                # the input mesh's face the hit lies over
+    depth: int               # refinements of the part hit (0 = a base face)
+
+
+class RayIntersector:
+    """Ray casts against the limit surface of ``mesh`` under ``scheme``.
+
+    Parts split for one ray are kept for the next, so many rays share the work
+    (``intersect_ray`` builds a fresh one per call); ``intersect_many`` casts
+    a batch of rays together."""
+
+    def __init__(self, mesh, scheme, *, tolerance=None, max_depth=12,
+                 boundary="edge_only", **options):
+        self.scheme = get_scheme(scheme)
+        self.options = self.scheme.check_options(options)
+        self.boundary = check_boundary(boundary)
+        self.max_depth = int(max_depth)
+        prepared = prepare(mesh, self.scheme, self.options)
+        self.source = source = prepared.mesh
+        self.face_origin = prepared.face_origin
+        self.rings = support_rings(self.scheme.name)
+        self.L = float(lebesgue_constant(self.scheme.name, **options))
+        lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+        diagonal = float(np.linalg.norm(hi - lo)) or 1.0
+        self.tolerance = 1e-4 * diagonal if tolerance is None else float(tolerance)
+        if not self.tolerance > 0:
+            raise OptionError(f"tolerance must be positive, got {tolerance}")
+        self.flatness = self.tolerance / (1.0 + self.L)
+        self._source_adjacency = _Adjacency(source)
+        self.base_lo, self.base_hi = self._base_boxes()
+        self._root = np.full(source.n_faces, -1, dtype=INDEX)
+        self._parts = _Parts()
+        self.parts_visited = 0
+
+    # ------------------------------------------------------------ bounds
+    def _base_boxes(self):
+        """Per base face the L-expanded box of its support's points: per-face
+        min grown ring by ring through the vertices (as ``grow_rings``), one
+        coordinate of the points and of their negatives (the max) at a time."""
+        adjacency, positions = self._source_adjacency, self.source.positions
+        low = np.empty((6, self.source.n_faces))
+        for k, column in enumerate(np.concatenate([positions, -positions], axis=1).T):
+            low[k] = adjacency.face_min(column)
+            for _ in range(self.rings):
+                low[k] = adjacency.face_min(adjacency.vertex_min(low[k]))
+        return _expanded(low[:3].T, -low[3:].T, self.L)
+
+    # ------------------------------------------------------------- parts
+    def _roots(self, faces):
+        """Part ids of some base faces, made (all at once) where missing."""
+        new = np.unique(faces[self._root[faces] < 0])
+        if len(new):
+            sets = np.arange(len(new), dtype=INDEX)
+            ids = self._add_parts(self._source_adjacency, sets, new, 0,
+                                  self.face_origin[new])
+            self._root[new] = ids
+        return self._root[faces]
+
+    def _add_parts(self, adjacency, sets, faces, depth, base_face):
+        """Store the parts whose cores are the faces ``faces`` (grouped by
+        ``sets``, sorted) of ``adjacency.mesh`` with their rings, and bound
+        and test each (they are cut out only when refined).  Returns ids."""
+        mesh, nf = adjacency.mesh, adjacency.mesh.n_faces
+        chosen = np.unique(sets * nf + faces)
+        kept = _grow(adjacency, chosen, self.rings)
+        start = np.searchsorted(kept // nf, np.arange(len(base_face) + 1))
+        regions = _Regions(mesh, kept % nf, start, _member(chosen, kept))
+        return self._parts.add(regions, depth, base_face, self.L, self.flatness,
+                               depth >= self.max_depth)
+
+    def _refine(self, ids):
+        """Children of the parts ``ids`` (one depth, sorted), all refined together."""
+        parts = self._parts
+        mesh, core, owner = parts.gather(ids)
+        refiner = Refiner(mesh, self.scheme.name, 1, boundary=self.boundary,
+                          max_faces=None, **self.options)
+        child = refiner.result()
+        origin = refiner.level.origin("face")
+        # sub-part k: the children of the k-th core face (region.split_region's core)
+        rank = np.cumsum(core) - 1
+        chosen = np.flatnonzero((origin >= 0) & core[np.maximum(origin, 0)])
+        sets = rank[origin[chosen]]
+        order = np.argsort(sets, kind="stable")
+        sets, chosen = sets[order], chosen[order]
+        core_faces = np.flatnonzero(core)
+        parent = ids[owner[core_faces]]
+        adjacency = _Adjacency(child, refiner.level.topology)
+        new = self._add_parts(adjacency, sets, chosen, int(parts.depth[ids[0]]) + 1,
+                              parts.face[parent])
+        parts.set_children(ids, owner[core_faces], new)
+
+    # -------------------------------------------------------------- casting
+    def intersect(self, origin, direction):
+        """The nearest RayHit of the ray origin + t * direction (t > 0), or None."""
+        return self.intersect_many(np.reshape(origin, (1, 3)),
+                                   np.reshape(direction, (1, 3)))[0]
+
+    def intersect_many(self, origins, directions):
+        """RayHit or None per ray (origins, directions: (n, 3)), all cast together."""
+        origins = np.asarray(origins, dtype=REAL).reshape(-1, 3)
+        directions = np.asarray(directions, dtype=REAL).reshape(-1, 3)
+        length = np.linalg.norm(directions, axis=1)
+        if not (length > 0).all():
+            raise OptionError("the ray's direction must not be zero")
+        directions = directions / length[:, None]
+        inverse = 1.0 / np.where(np.abs(directions) < 1e-300, 1e-300, directions)
+        rays = _Rays(origins, directions, inverse)
+        ray, face = _root_pairs(self.base_lo, self.base_hi, rays)
+        front = self._cull(rays, ray, self._roots(face))
+        while len(front[0]):
+            ray, part, entry, exit_ = front
+            # nearest first, in batches: per ray the pairs entered within
+            # WINDOW x (nearest exit - nearest entry) of the nearest entry; the
+            # others wait (a hit may prune them)
+            first, leave = np.full((2, len(origins)), np.inf)
+            np.minimum.at(first, ray, entry)
+            np.minimum.at(leave, ray, exit_)
+            near = first[ray]
+            now = entry <= near + WINDOW * (leave[ray] - near)
+            self.parts_visited += int(now.sum())
+            flat = now & self._parts.flat[part]
+            self._planar_hits(rays, ray[flat], part[flat])
+            split = now & ~flat
+            wait = ~now & (entry <= rays.best_t[ray])
+            children = self._cull(rays, *self._expand(ray[split], part[split]))
+            front = [np.concatenate([c, w[wait]]) for c, w in zip(children, front)]
+        return [self._hit(rays, r) for r in range(len(origins))]
+
+    def _cull(self, rays, ray, part):
+        """(ray, part, entry, exit) of the pairs whose box the ray enters
+        before its best hit so far."""
+        entry, exit_ = _slab(self._parts.lo[part], self._parts.hi[part],
+                             rays.origins[ray], rays.inverse[ray])
+        live = entry < rays.best_t[ray]
+        return ray[live], part[live], entry[live], exit_[live]
+
+    def _expand(self, ray, part):
+        """(ray, child) pairs of the pairs whose part is not flat, refining the
+        parts not refined yet (grouped by depth: each depth refines alike)."""
+        parts = self._parts
+        todo = np.unique(part[parts.child_count[part] < 0])
+        for depth in np.unique(parts.depth[todo]):
+            self._refine(todo[parts.depth[todo] == depth])
+        counts = parts.child_count[part]
+        index, owner = _ranges(parts.child_start[part], counts)
+        return ray[owner], parts.children[index]
+
+    def _planar_hits(self, rays, ray, part):
+        """Update the rays' best hits with the flat parts' core faces as fan
+        triangles (Moller-Trumbore)."""
+        parts = self._parts
+        index, owner = _ranges(parts.tri_start[part], parts.tri_count[part])
+        ray, part = ray[owner], part[owner]
+        tris = parts.tris
+        a, e1, e2 = tris.a[index], tris.e1[index], tris.e2[index]
+        origin, direction = rays.origins[ray], rays.directions[ray]
+        q = np.cross(direction, e2)
+        det = _dot(e1, q)
+        ok = np.abs(det) > 1e-14 * (_dot(e1, e1) + _dot(e2, e2))
+        inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
+        s = origin - a
+        u = _dot(s, q) * inv
+        r = np.cross(s, e1)
+        v = _dot(r, direction) * inv
+        t = _dot(e2, r) * inv
+        eps = 1e-9
+        inside = np.flatnonzero(ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)
+                                & (t > 0))
+        if not len(inside):
+            return
+        order = inside[np.lexsort((t[inside], ray[inside]))]
+        first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]]
+        better = first[t[first] < rays.best_t[ray[first]]]
+        r = ray[better]
+        normal = np.cross(e1[better], e2[better])
+        rays.best_t[r] = t[better]
+        rays.normal[r] = normal / np.linalg.norm(normal, axis=1, keepdims=True)
+        rays.part[r] = part[better]
+
+    def _hit(self, rays, r):
+        if not np.isfinite(rays.best_t[r]):
+            return None
+        t, part = float(rays.best_t[r]), int(rays.part[r])
+        return RayHit(t, rays.origins[r] + t * rays.directions[r], rays.normal[r].copy(),
+                      int(self._parts.face[part]), int(self._parts.depth[part]))
+
+
+def intersect_ray(mesh, scheme, origin, direction, *, tolerance=None, max_depth=12,
+                  **options):
+    """The first hit of the ray ``origin + t * direction`` (t > 0) with the limit
+    surface of ``mesh`` under ``scheme``: a RayHit (t is the distance along the
+    unit direction) or None.  ``tolerance`` (default 1e-4 x the bounding-box
+    diagonal) bounds the hit point's distance from the limit surface along the
+    flat piece's normal (module docstring).  ``options`` are the scheme's
+    options and ``boundary``.  For many rays keep one ``RayIntersector``."""
+    return RayIntersector(mesh, scheme, tolerance=tolerance, max_depth=max_depth,
+                          **options).intersect(origin, direction)
+
+
+# ------------------------------------------------------------------ rays
+class _Rays:
+    """Unit rays and their best hits so far."""
+
+    def __init__(self, origins, directions, inverse):
+        self.origins, self.directions, self.inverse = origins, directions, inverse
+        n = len(origins)
+        self.best_t = np.full(n, np.inf)
+        self.normal = np.zeros((n, 3))
+        self.part = np.full(n, -1, dtype=INDEX)
+
+
+def _root_pairs(lo, hi, rays, chunk=2_000_000):
+    """(ray, base face) pairs whose support box the ray enters, in chunks of rays."""
+    step = max(1, chunk // max(len(lo), 1))
+    lo, hi = lo[None], hi[None]
+    out_ray, out_face = [], []
+    for start in range(0, len(rays.origins), step):
+        o = rays.origins[start:start + step, None]
+        inv = rays.inverse[start:start + step, None]
+        r, f = np.nonzero(np.isfinite(_slab(lo, hi, o, inv)[0]))
+        out_ray.append(r + start)
+        out_face.append(f)
+    return np.concatenate(out_ray).astype(INDEX), np.concatenate(out_face).astype(INDEX)
+
+
+def _slab(lo, hi, origin, inverse):
+    """(entry, exit) distances of rays into boxes (..., 3), broadcast; entry is
+    0 if the ray starts inside, inf if it misses."""
+    near, far = 0.0, np.inf
+    for k in range(3):
+        t1 = (lo[..., k] - origin[..., k]) * inverse[..., k]
+        t2 = (hi[..., k] - origin[..., k]) * inverse[..., k]
+        near = np.maximum(near, np.minimum(t1, t2))
+        far = np.minimum(far, np.maximum(t1, t2))
+    return np.where(far >= near, near, np.inf), far
+
+
+def _dot(a, b):
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _expanded(lo, hi, L):
+    """centre ± L * half-extent of boxes (bounds.control_bounds, row-wise)."""
+    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    return centre - L * half, centre + L * half
+
+
+def _ranges(starts, counts):
+    """(indices, owner): the concatenated ranges starts[i] .. starts[i] + counts[i]."""
+    counts = np.asarray(counts, dtype=INDEX)
+    owner = np.repeat(np.arange(len(counts), dtype=INDEX), counts)
+    first = np.cumsum(counts) - counts
+    return np.arange(len(owner), dtype=INDEX) - first[owner] + starts[owner], owner
+
+
+def _member(sorted_keys, keys):
+    """(k,) bool: which keys are in the sorted unique array."""
+    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+    return sorted_keys[at] == keys if len(sorted_keys) else np.zeros(len(keys), bool)
+
+
+# ------------------------------------------------------ many regions at once
+class _Adjacency:
+    """A mesh with what ring growth needs: the corners at each vertex (sorted
+    by vertex) and each corner's twin across its incoming edge."""
+
+    def __init__(self, mesh, topology=None):
+        if topology is None:
+            topology = Topology.of_mesh(mesh, check=False)
+        self.mesh = mesh
+        self.corner_faces = topology.corner_faces
+        self.by_vertex = np.argsort(mesh.corner_verts, kind="stable")
+        counts = np.bincount(mesh.corner_verts, minlength=mesh.n_vertices)
+        self.vertex_start = np.cumsum(counts) - counts
+        self.vertex_count = counts
+        self.incoming_twin = topology.corner_twins()[topology.prev_corners()]
+        self.face_size = topology.uniform_face_size
+        self.faces_by_vertex = self.corner_faces[self.by_vertex]
+
+    def faces_at(self, sets, vertices):
+        """(set, face) pairs of every face at each (set, vertex)."""
+        index, owner = _ranges(self.vertex_start[vertices], self.vertex_count[vertices])
+        return sets[owner], self.faces_by_vertex[index]
+
+    def corners_of(self, faces):
+        """(corners, owner) of some faces."""
+        offsets = self.mesh.face_offsets
+        return _ranges(offsets[faces], offsets[faces + 1] - offsets[faces])
+
+    def face_min(self, values):
+        """Per face the min of its vertices' values."""
+        mesh = self.mesh
+        if self.face_size:                    # all faces alike: no segments
+            corners = values[mesh.corner_verts].reshape(-1, self.face_size)
+            out = corners[:, 0].copy()
+            for j in range(1, self.face_size):
+                np.minimum(out, corners[:, j], out=out)
+            return out
+        return np.minimum.reduceat(values[mesh.corner_verts], mesh.face_offsets[:-1])
+
+    def vertex_min(self, values):
+        """Per vertex the min of its faces' values (inf where it has none)."""
+        out = np.full(self.mesh.n_vertices, np.inf)
+        used = self.vertex_count > 0
+        out[used] = np.minimum.reduceat(values[self.faces_by_vertex], self.vertex_start[used])
+        return out
+
+
+def _grow(adjacency, keys, rings):
+    """Sorted unique keys set * F + face: each set's faces (``keys``, sorted)
+    plus ``rings`` vertex rings, grown further around bow-tie vertices
+    (region.grow_rings, per set)."""
+    nf, nv = adjacency.mesh.n_faces, adjacency.mesh.n_vertices
+    for _ in range(rings):
+        keys = np.union1d(keys, _around(adjacency, keys))
+    while True:
+        pinched = _pinched(adjacency, keys)
+        if not len(pinched):
+            return keys
+        s, f = adjacency.faces_at(pinched // nv, pinched % nv)
+        keys = np.union1d(keys, s * nf + f)
+
+
+def _around(adjacency, keys):
+    """Keys of the faces sharing a vertex with the faces ``keys`` (one ring)."""
+    nf, nv = adjacency.mesh.n_faces, adjacency.mesh.n_vertices
+    corners, owner = adjacency.corners_of(keys % nf)
+    vertex_keys = np.unique((keys // nf)[owner] * nv + adjacency.mesh.corner_verts[corners])
+    s, f = adjacency.faces_at(vertex_keys // nv, vertex_keys % nv)
+    return s * nf + f
+
+
+def _pinched(adjacency, keys):
+    """(set, vertex) keys where a set's faces form more than one fan: an open
+    fan has one corner whose incoming edge has no kept face on its other side
+    (region._bow_tie_vertices)."""
+    nf, nv = adjacency.mesh.n_faces, adjacency.mesh.n_vertices
+    corners, owner = adjacency.corners_of(keys % nf)
+    sets = (keys // nf)[owner]
+    twin = adjacency.incoming_twin[corners]
+    across = sets * nf + adjacency.corner_faces[np.maximum(twin, 0)]
+    open_side = (twin < 0) | ~_member(keys, across)
+    vertex_keys = sets[open_side] * nv + adjacency.mesh.corner_verts[corners[open_side]]
+    found, fans = np.unique(vertex_keys, return_counts=True)
+    return found[fans > 1]
+
+
+@dataclass
+class _Regions:
+    """Regions of one mesh: region k is the faces ``faces[start[k]:start[k + 1]]``
+    (sorted), ``core`` marks its core faces."""
+    mesh: PolyMesh
+    faces: np.ndarray
+    start: np.ndarray
+    core: np.ndarray
+
+    def entries(self, index):
+        """(entries, owner): the rows of ``faces`` of the regions ``index``."""
+        return _ranges(self.start[index], self.start[index + 1] - self.start[index])
+
+    def corners(self):
+        """(corners, first corner of each region) of every region's faces, in order."""
+        offsets = self.mesh.face_offsets
+        sizes = offsets[self.faces + 1] - offsets[self.faces]
+        corners, _ = _ranges(offsets[self.faces], sizes)
+        first = np.zeros(len(self.faces) + 1, dtype=INDEX)
+        np.cumsum(sizes, out=first[1:])
+        return corners, first[self.start]
+
+
+def _cut(mesh, sets, faces):
+    """The regions (set, face) of ``mesh`` (sorted by set, then face) cut as one
+    mesh of disjoint pieces, every relative order kept (region.cut per set)."""
+    nv, ne = mesh.n_vertices, mesh.n_edges
+    sizes = mesh.face_offsets[faces + 1] - mesh.face_offsets[faces]
+    offsets = np.zeros(len(faces) + 1, dtype=INDEX)
+    np.cumsum(sizes, out=offsets[1:])
+    corners, owner = _ranges(mesh.face_offsets[faces], sizes)
+    corner_sets = sets[owner]
+    vertex_keys, corner_verts = np.unique(corner_sets * nv + mesh.corner_verts[corners],
+                                          return_inverse=True)
+    edge_keys, corner_edges = np.unique(corner_sets * ne + mesh.corner_edges[corners],
+                                        return_inverse=True)
+    vertices, edge_ids = vertex_keys % nv, edge_keys % ne
+    edges = np.searchsorted(vertex_keys, (edge_keys // ne)[:, None] * nv + mesh.edges[edge_ids])
+    return PolyMesh(mesh.positions[vertices], offsets, corner_verts.reshape(-1),
+                    edges=edges, corner_edges=corner_edges.reshape(-1),
+                    edge_creases=mesh.edge_creases[edge_ids],
+                    vertex_creases=mesh.vertex_creases[vertices],
+                    metadata=cut_metadata(mesh.metadata, vertices), validate=False)
+
+
+def _join(meshes):
+    """One PolyMesh of several (disjoint, in order)."""
+    if len(meshes) == 1:
+        return meshes[0]
+    nv = np.cumsum([0] + [m.n_vertices for m in meshes])
+    ne = np.cumsum([0] + [m.n_edges for m in meshes])
+    nc = np.cumsum([0] + [m.n_corners for m in meshes])
+    cat = np.concatenate
+    return PolyMesh(cat([m.positions for m in meshes]),
+                    cat([m.face_offsets[:-1] + c for m, c in zip(meshes, nc)] + [nc[-1:]]),
+                    cat([m.corner_verts + v for m, v in zip(meshes, nv)]),
+                    edges=cat([m.edges + v for m, v in zip(meshes, nv)]),
+                    corner_edges=cat([m.corner_edges + e for m, e in zip(meshes, ne)]),
+                    edge_creases=cat([m.edge_creases for m in meshes]),
+                    vertex_creases=cat([m.vertex_creases for m in meshes]),
+                    metadata=join_metadata([m.metadata for m in meshes], nv[:-1]),
+                    validate=False)
+
+
+class _Columns:
+    """Named arrays that grow by appending rows (capacity doubles); ``name``
+    reads the rows so far (a view, writable)."""
+
+    def __init__(self, **columns):           # name -> (dtype, row shape)
+        self._data = {k: np.zeros((16,) + shape, dtype) for k, (dtype, shape) in columns.items()}
+        self.n = 0
+
+    def append(self, **rows):
+        k = len(next(iter(rows.values())))
+        for name, values in rows.items():
+            data = self._data[name]
+            if self.n + k > len(data):
+                bigger = np.zeros((max(2 * len(data), self.n + k),) + data.shape[1:], data.dtype)
+                bigger[:self.n] = data[:self.n]
+                data = self._data[name] = bigger
+            data[self.n:self.n + k] = values
+        self.n += k
+        return np.arange(self.n - k, self.n, dtype=INDEX)
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__["_data"][name][:self.__dict__["n"]]
+        except KeyError:
+            raise AttributeError(name) from None
+
+
+class _Parts:
+    """Every part made so far, indexed by part id: part i is region
+    ``rows.index[i]`` of ``regions[rows.group[i]]``; its core's fan triangles
+    are rows tri_start .. tri_start + tri_count of ``tris``, its children rows
+    child_start .. child_start + child_count of ``kids`` (count -1: not split)."""
+
+    def __init__(self):
+        i, v = (INDEX, ()), (REAL, (3,))
+        self.rows = _Columns(group=i, index=i, depth=i, face=i, lo=v, hi=v, flat=(bool, ()),
+                             child_start=i, child_count=i, tri_start=i, tri_count=i)
+        self.tris = _Columns(a=v, e1=v, e2=v)
+        self.kids = _Columns(part=i)
+        self.regions = []
+
+    def __getattr__(self, name):                 # the part columns
+        return getattr(self.__dict__["rows"], name)
+
+    @property
+    def children(self):
+        return self.kids.part
+
+    def add(self, regions, depth, face, L, flatness, force_flat):
+        """Store ``regions`` as new parts; returns their ids."""
+        k = len(face)
+        lo, hi, flat = _bound_and_flatness(regions, L, flatness)
+        a, e1, e2, owner = _core_triangles(regions)
+        tri_count = np.bincount(owner, minlength=k)
+        first = self.tris.n + np.cumsum(tri_count) - tri_count
+        self.tris.append(a=a, e1=e1, e2=e2)
+        ids = self.rows.append(
+            group=np.full(k, len(self.regions)), index=np.arange(k), depth=np.full(k, depth),
+            face=face, lo=lo, hi=hi, flat=flat | force_flat, child_start=np.zeros(k),
+            child_count=np.full(k, -1), tri_start=first, tri_count=tri_count)
+        self.regions.append(regions)
+        return ids
+
+    def gather(self, ids):
+        """(mesh, core mask, owner): the parts ``ids`` (sorted) cut out as one
+        mesh of disjoint pieces; owner[f] is the position in ``ids`` of the
+        part face f belongs to."""
+        meshes, cores, owners = [], [], []
+        group = self.group[ids]
+        for g in np.unique(group):
+            at = np.flatnonzero(group == g)
+            regions = self.regions[g]
+            entries, owner = regions.entries(self.index[ids[at]])
+            meshes.append(_cut(regions.mesh, owner, regions.faces[entries]))
+            cores.append(regions.core[entries])
+            owners.append(at[owner])
+        return _join(meshes), np.concatenate(cores), np.concatenate(owners)
+
+    def set_children(self, ids, owner, new):
+        """new[j] is a child of ids[owner[j]] (owner sorted)."""
+        counts = np.bincount(owner, minlength=len(ids))
+        self.child_start[ids] = self.kids.n + np.cumsum(counts) - counts
+        self.child_count[ids] = counts
+        self.kids.append(part=new)
+
+
+def _bound_and_flatness(regions, L, flatness):
+    """Per region: its L-expanded control box (bounds.control_bounds) and
+    whether its control points lie within ``flatness`` of a plane (the
+    best-fit plane of its faces' corners: a vertex may count more than once,
+    which moves the plane but not the test)."""
+    corners, starts = regions.corners()
+    p = regions.mesh.positions[regions.mesh.corner_verts[corners]]
+    starts = starts[:-1]
+    counts = np.diff(np.r_[starts, len(p)])
+    lo, hi = _expanded(np.minimum.reduceat(p, starts, axis=0),
+                       np.maximum.reduceat(p, starts, axis=0), L)
+    owner = np.repeat(np.arange(len(counts)), counts)
+    centred = p - (np.add.reduceat(p, starts, axis=0) / counts[:, None])[owner]
+    outer = np.add.reduceat(centred[:, :, None] * centred[:, None, :], starts, axis=0)
+    normal = np.linalg.eigh(outer)[1][:, :, 0]          # least spread
+    distance = np.abs(_dot(centred, normal[owner]))
+    return lo, hi, np.maximum.reduceat(distance, starts) <= flatness
+
+
+def _core_triangles(regions):
+    """(a, b - a, c - a, region) of the core faces' fan triangles."""
+    mesh = regions.mesh
+    rows = np.flatnonzero(regions.core)
+    faces = regions.faces[rows]
+    offsets, cv, p = mesh.face_offsets, mesh.corner_verts, mesh.positions
+    k = offsets[faces + 1] - offsets[faces] - 2
+    step, owner = _ranges(np.zeros(len(faces), INDEX), k)
+    first = offsets[faces][owner]
+    a = p[cv[first]]
+    region = np.searchsorted(regions.start, rows, side="right") - 1
+    return a, p[cv[first + step + 1]] - a, p[cv[first + step + 2]] - a, region[owner]
+
+
+__all__ = ["intersect_ray", "RayIntersector", "RayHit"]
