@@ -1,93 +1,16 @@
 """Where a scheme's limit surface can lie: the control box, expanded by L - 1.
 
+``lebesgue_constant(scheme)`` is L = sup_t Σ_i |N_i(t)| of the scheme's basis
+functions, computed from its own masks on a fixed set of configurations
+(exactly 1 for schemes with non-negative weights); ``expansion`` is L - 1;
+``control_bounds(points, L)`` is the box centre ± L * half-extent of the
+points, ``limit_bounds(mesh, scheme)`` that box for the cage, and
+``mesh_lebesgue_constant(mesh, scheme)`` adds the mesh itself as a
+configuration.
+
 Sources: ../shared/reference/lecture-subdivision-surfaces.txt ("Bounding
 boxes and convex hulls for subdivision surfaces"), subdivision-rules.md §9.4.
-
-The bound
----------
-Every limit point (and, for the schemes here, every vertex of every level) is
-an affine combination of the control points, p = Σ_i N_i P_i with Σ_i N_i = 1
-(every mask sums to 1), where N_i(t) are the scheme's basis functions at the
-point's parameter t.  Let L = sup_t Σ_i |N_i(t)| (the Lebesgue constant of
-the limit operator: its norm from ℓ∞ control data to sup-norm limit data).
-Take c, the centre of the control points' axis-aligned box, and h its
-half-extent per axis.  Because Σ N_i = 1,
-
-    p - c = Σ_i N_i (P_i - c),   so   |p_x - c_x| <= Σ_i |N_i| |P_ix - c_x| <= L h_x
-
-for each axis, hence **p ∈ c ± L·h**: the control box expanded by (L - 1)·h
-on every side.  That is the lecture's "expanded unilaterally by a ratio of
-(L - 1)" read on the box, and it is sharp for the data that maximise Σ|N_i|
-(P_ix = ±h_x with the signs of N_i).  Schemes with non-negative weights have
-Σ|N_i| = Σ N_i = 1, L = 1, and the box itself (indeed the convex hull).
-
-For the convex *hull* the "scale the hull by L about a centre" reading is
-only sound for centrally symmetric hulls.  The sound hull statement: split
-N = N⁺ - N⁻ with a = ΣN⁺, b = ΣN⁻, a - b = 1, a + b <= L, so b <= (L - 1)/2
-and p = a H⁺ - b H⁻ = H⁺ + b (H⁺ - H⁻) with H± in the hull H:
-p ∈ H ⊕ ((L - 1)/2)(H ⊖ H).  For a box H ⊖ H is the box of half-extent 2h,
-which gives the same c ± L h as above.  Only the box is implemented.
-
-Computing L from the scheme's own masks
-----------------------------------------
-``lebesgue_constant`` refines a set of *configurations* (``configurations``:
-fans of triangles (triangle schemes) or of quads (quad schemes) around a
-vertex of interior valence 3..16 and boundary vertices of 1..6 sectors, both
-boundary modes; crease pairs splitting a ring into halves and into 1 | n-1,
-darts and three-crease corners at valences 3..8 with crease 1.0 (sharpness
-10) and 0.3 (0.9, blending at once); creases ending at a boundary (1.0 and
-0.5); vertex creases 1.0 and 0.5; small closed polyhedra whose irregular
-vertices are adjacent (the cube, a capped pentagonal prism, bipyramids),
-triangulated or quadrangulated as the scheme's own ``prepare`` does; ``full=True`` adds crease 0.5 and valences 9 and 10 to the crease
-patterns, and the tests check that it finds nothing above ``L``)
-with the scheme's own refinement steps (``scheme.refine``), and
-reads the composed child-from-cage stencil rows:
-
-- if every step stencil (and the limit stencil) of the first ``CHECK_LEVELS``
-  levels has non-negative weights, every composed row is a convex
-  combination, and so is the limit: L = 1 exactly.  That is the case for
-  simple, catmull_clark, loop (both β), sqrt3, doo_sabin (both weight rules)
-  and mid_edge.
-- otherwise the scheme (butterfly, sqrt3_interpolating, kobbelt) interpolates:
-  every vertex of level k lies on the limit surface, so row r of the level-k
-  stencil is N_i(t_r) sampled at the level-k parameters, and
-  L_k = max_r Σ_i |S_k[r, i]| is a lower bound of L that grows with k as the
-  samples nest.  (A scheme with negative weights whose limit stencil is not
-  the identity would be sampled through its limit stencil; there is none.)
-
-The samples are taken where they matter and only there: after each step the
-refined mesh is trimmed to the faces that descend from the faces within two
-rings of each configuration's centre vertex (the *region*) plus a band of
-``RING_MARGIN`` rings around it, so that every kept vertex still has the
-stencil it has in the whole mesh (the band is wider than the reach of the
-masks' artificial-boundary effect; ``tests/test_bounds.py`` checks the rows
-against untrimmed refinement; one sector suffices for a smooth fan, which is
-n-fold symmetric).  Region faces that cannot hold a value above the running
-maximum are dropped (``_keep``: face max + PRUNE_FACTOR * |discrete
-Laplacian| below it): Σ|N_i| = max over sign patterns σ of Σ σ_i N_i, a
-maximum of smooth subdivision functions, so its kinks point down and its
-peaks are smooth peaks, whose rise above the nearest sample the Laplacian
-bounds.  Regions far from every feature see the regular Lebesgue function,
-which each configuration's regular neighbourhood samples.
-
-Convergence and margin: refine until the running maximum grows by less than
-``TOLERANCE`` (1e-4) on two consecutive levels (at least ``MIN_LEVELS``).
-Near a smooth peak of a C^{1,α} function the sampling gap at spacing h is
-O(h^{1+α}), so the increments d_k shrink at least geometrically with ratio
-q <= 1/2 per halving of h (observed: 1/4 .. 1/2); the rest of the series is
-then d_K q/(1 - q) <= d_K.  The returned value is L_K + MARGIN_FACTOR (= 4)
-times that geometric tail, estimated with the observed ratio clipped to
-[1/2, 0.9] (at least 4 d_K), plus an absolute 1e-4 floor.  With the
-tolerance of 1e-4 that is a few 1e-4 above the sampled value.
-
-What it cannot promise: L is a supremum over *all* local configurations, and
-the configurations are a finite set.  A mesh with a configuration not in
-the set (a valence above 16, two extraordinary vertices next to each other in
-a way the set does not contain, unusual crease layouts) may exceed it a
-little (found: interpolatory √3 on ``tests/meshes.mixed_closed`` before its
-triangulation was added to the set).  ``limit_bounds`` on such meshes is the
-bound of the configurations' L, not a proof; ``mesh_lebesgue_constant(mesh,
-scheme)`` adds the mesh itself as a configuration.
+Design notes: docs/bounds.md.
 """
 
 import math
