@@ -6,80 +6,13 @@
 
 ``points`` is an (N, d) array, d >= 1: 2-D or 3-D positions, possibly with
 extra columns (radius, tilt, ...) that are refined with the same weights.
+Closed curves give N * 2**k points after k levels; open curves keep their end
+points.  ``curve_stencil`` gives the refinement as a ``Stencil``;
+``edge_chains`` splits a wire mesh's edges into chains.
 
-Kernels
--------
-Every scheme is a kernel h_0 .. h_{L-1}, read as in the lecture's "reading
-the kernel": the weight of old point p_i in the new point m is h_{m - 2i}
-(kernel centred on its middle tap).  The taps of one parity form one rule,
-the others the second rule:
-
-* odd L (``[1, 2, 1]``, ``[1, 4, 6, 4, 1]``, the 4-point kernel): the centre
-  tap is on an old point; one rule makes a *vertex point* at each old point
-  (parameter i) and the other an *edge point* in each edge (i + 1/2).
-  ``[1, 4, 6, 4, 1]`` gives the vertex mask [1, 6, 1]/8, edge mask [4, 4]/8.
-* even L (``[1, 3, 3, 1]``): both rules make edge points, at i + 1/4 and
-  i + 3/4 of each edge ("corner cutting"); old points are not kept.
-
-Normalisation: each rule (each parity class of taps) is divided by its own
-sum, so every new point is an affine combination of old points.  The lecture
-writes one factor for the whole kernel, 2 / sum(h) (1/8 for [1, 4, 6, 4, 1],
-1/4 for [1, 3, 3, 1]); the two readings agree exactly when the two parity
-sums are equal, which is the case for every kernel that reproduces
-constants.  For a kernel whose parities differ (say [1, 2, 3, 2, 1]) the
-single factor would not even keep a constant curve constant, so the
-per-rule normalisation is the one used.  Each rule must have a positive sum.
-
-The named schemes are kernels and nothing more:
-
-=================  ==================================  =====================
-``linear``         [1, 2, 1] / 2                       midpoints, old kept
-``chaikin``        [1, 3, 3, 1] / 4                    quadratic B-spline
-``cubic_bspline``  [1, 4, 6, 4, 1] / 8                 cubic B-spline
-``four_point``     [-w, 0, 1/2+w, 1, 1/2+w, 0, -w]     Dyn-Levin-Gregory,
-                   (w = ``tension``, 1/16 standard)    interpolating
-=================  ==================================  =====================
-
-Closed curves
--------------
-Everything is periodic; N points become 2N per level (N * 2**k after k).
-Point 0 of the result is the vertex point of p_0 (odd kernels) or the 1/4
-point of edge (p_0, p_1) (even kernels).
-
-Open curves: end rules
-----------------------
-Open curves keep their end points: the first and last points of every level
-are exactly p_0 and p_{N-1}.  Rules whose stencil reaches past an end read
-*ghost points* made by point reflection through the end point,
-p_{-j} = 2 p_0 - p_j and p_{N-1+j} = 2 p_{N-1} - p_{N-1-j} (reflected again
-through the other end when a wide kernel reaches past both ends of a short
-curve).  Then:
-
-* odd kernels: a vertex point at each old point and an edge point in each
-  edge, 2N - 1 points ((N - 1) * 2**k + 1 after k levels); the end vertex
-  points are set to p_0 and p_{N-1}.  For a symmetric vertex rule the
-  reflection already gives exactly p_0.  This is the standard crease /
-  boundary rule of the cubic B-spline (end point kept, its neighbours use
-  (1, 6, 1)/8, edge points are midpoints), and the 4-point rule's
-  extrapolation p_{-1} = 2 p_0 - p_1 of the reference (section 8.3).  The
-  limit of the cubic kernel is the uniform cubic B-spline of the polygon
-  with the reflected ghost added at each end (reflection commutes with
-  refinement for symmetric kernels), which passes through p_0 and p_{N-1}.
-* even kernels: p_0, then the two points of every edge, then p_{N-1}: 2N
-  points (N * 2**k after k levels).  Chaikin thus keeps p_0 and p_{N-1}
-  and cuts the interior corners only; this equals plain Chaikin on the
-  polygon with both end points doubled, so the limit is the uniform
-  quadratic B-spline of that polygon (a straight lead-in from p_0 to the
-  midpoint of the first edge, then the ordinary quadratic B-spline).
-
-Stencils
---------
-``curve_stencil`` gives the whole refinement as a ``Stencil``
-(child = S @ parent), so a moved curve with the same point count
-re-evaluates with one sparse product.  The work is vectorised: the Python
-loops are over levels, the two rules and the ghost reflections of the few
-rows at each end.  ``edge_chains`` splits a wire mesh's edges into chains
-(O(N), for the Blender operator).
+Sources: the lecture's "reading the kernel"; subdivision-rules.md §8.2
+(B-spline curves), §8.3 (4-point rule, Dyn, Levin & Gregory 1987).
+Design notes: docs/curves.md.
 """
 
 import numbers
