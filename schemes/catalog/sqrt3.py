@@ -1,82 +1,18 @@
 """√3 subdivision (Kobbelt 2000): centroids, flips of the old edges, relaxation.
 
+``Sqrt3SplitScheme`` (the base of both √3 schemes: the split of
+``refinement/sqrt3_split.py`` with its generation parity) and ``Sqrt3Scheme``: a
+centroid per triangle, the non-sharp old edges flipped, smooth vertices relaxed with
+α_n = (4 - 2 cos(2π/n)) / 9; on odd generations sharp edges are trisected with
+the ternary cubic B-spline.  The generation count is carried in
+``metadata["sqrt3_step"]``, so subdividing a result again continues it.
+
 Sources: ../shared/reference/subdivision-rules.md §6 (L. Kobbelt, "√3-subdivision",
 SIGGRAPH 2000; OpenMesh ``Tools/Subdivider/Uniform/Sqrt3T.hh``; CGAL
 ``Subdivision_method_3`` ``Sqrt3_1step``), §1.3-1.6 for creases, §9 for the
-facts the tests check.  The interpolatory variant (Labsik & Greiner) shares the
-split and the crease curves and lives in ``sqrt3_interpolating.py``.
-
-One step (``sqrt3_split`` builds the child topology by index arithmetic):
-
-- Every triangle gets a point (its centroid here) joined to its three corners,
-  and every old edge that is not *sharp* is flipped, so it joins the points of
-  its two triangles.  Each parent corner c gives exactly one child triangle
-  (child face c): across a flipped edge (a, b) of faces f, g the two triangles
-  are (a, P_g, P_f) and (b, P_f, P_g); a sharp edge keeps (a, b, P_f).  So the
-  face count is exactly 3F per step, and ``predict_faces`` is F·3^levels.
-- **Sharp edges** are boundary edges and edges of effective sharpness >= 1
-  (``sharpness.effective_sharpness`` makes boundary edges infinitely sharp).
-  They are never flipped and follow the boundary rules (§6.2):
-  - on an *even* generation they stay as they are, their triangles get the
-    ordinary 1→3 split, and crease vertices do not move;
-  - on an *odd* generation each sharp edge (P2, P3) is trisected,
-    pl = (P1 + 16 P2 + 10 P3)/27, pr = (10 P2 + 16 P3 + P4)/27, its triangle
-    (P2, P3, x) becomes (pl, pr, x) plus the two flip triangles of its other
-    edges, whose apexes are pl and pr instead of a centroid, and each crease
-    vertex moves to (4 P_prev + 19 P + 4 P_next)/27.  Together these are the
-    ternary cubic B-spline mask (1, 4, 10, 16, 19, 16, 10, 4, 1)/27, so a
-    boundary tends to the cubic B-spline of its polygon and depends on
-    boundary vertices only (no cracks between meshes sharing it).
-- **Generation parity.**  The generation is the number of √3 steps already
-  applied, carried in ``Level.metadata["sqrt3_step"]`` and so in the result's
-  ``metadata``; subdividing a result again continues the count (one call of
-  two levels equals two calls of one).  A fresh mesh starts at 0, so its first
-  step does not refine the boundary, as in OpenMesh (``mp_gen_``) and CGAL
-  (``i % 2 == 1``).  After an even step no triangle has more than one sharp
-  edge, which the odd-step split needs.  [Choice] If the input says odd but has
-  a triangle with two or more sharp edges (a result that was edited since, e.g.
-  faces deleted or creases added), the count restarts at 0: the boundary is
-  then refined one step later.  The count is only read from a mesh whose
-  ``metadata["scheme"]`` is this scheme.  (A triangle with several sharp edges
-  on an odd step can still occur inside ``local_limit``'s sub-meshes, whose cut
-  edges count as boundary: it gets a centroid and a fan, 3 + 2k triangles.)
-- **Crease curves and their ends.**  A vertex is a *corner* if its effective
-  vertex sharpness is >= 1 or it has three or more sharp edges; a *crease*
-  vertex if it has exactly two; a *dart* if it has one; else smooth.  Along a
-  sharp edge (P2, P3), P1 is P2's other sharp neighbour when P2 is a crease
-  vertex; at a corner or a dart the curve ends and P1 is the reflection
-  2 P2 - P3 [choice; §8.3's end rule], which for the B-spline makes a corner
-  stay where it is, as the corner rule says.
-- **Semi-sharp creases** [choice]: an edge with effective sharpness s >= 1 is
-  a crease, one with s < 1 is smooth (flipped, no blend).  Sharpness decays by
-  1 on each step that refines the crease curves (odd generations): a crease of
-  sharpness s is refined as a curve floor(s) times (2 floor(s) √3 steps) before
-  it is released, as a Catmull-Clark crease is split floor(s) times.  Vertex
-  sharpness decays likewise.  Smooth edges that are flipped become new edges
-  of sharpness 0.
-- Smooth and dart vertices relax: v' = (1 - α_n) v + (α_n / n) Σ e_i with
-  α_n = (4 - 2 cos(2π/n)) / 9 (§6.1); corners stay.
-- ``boundary="edge_and_corner"`` pins the vertices with one face and two edges.
-  After a √3 step such a corner has two faces, so the level carries it as
-  vertex sharpness (and the result as vertex crease 1): it stays pinned at
-  every level and when the result is subdivided again.
-
-Attributes: a child face inherits the data of the parent face of its corner
-(child face c comes from parent corner c, in face ``corner_faces[c]``).  UVs go
-linearly: a child corner reads the corners of the parent face its point comes
-from (a centroid the face's mean, pl/pr the points at 1/3 along the edge), so
-the flip triangle (a, P_g, P_f) reads f at a and at P_f and g at P_g; UVs that
-are continuous across the flipped edge are interpolated exactly, and a UV seam
-is smeared over the triangles that cross it.  New edges carry no edge data;
-the three pieces of a trisected edge keep their parent's.
-
-Limit (``limit=True``, §6.3): smooth vertices v∞ = (1 - β_n) v + β_n · avg with
-β_n = 3α_n / (1 + 3α_n); crease vertices the B-spline limit (1/6, 2/3, 1/6);
-corners v.  These are exact where the vertex's future steps keep them exact;
-elsewhere (darts, semi-sharp features, and on an odd generation the smooth
-vertices opposite a sharp edge, whose ring will hold pl and pr) ``local_limit``
-refines the faces around those vertices until they are exact, or for
-``LIMIT_DEPTH`` steps at darts, which stay darts (then within ~1e-13).
+facts the tests check.  The interpolatory variant is
+``catalog/sqrt3_interpolating.py``.
+Design notes: docs/sqrt3.md.
 """
 
 import numpy as np

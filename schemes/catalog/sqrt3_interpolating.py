@@ -1,46 +1,15 @@
 """Interpolatory √3 subdivision (Labsik & Greiner 2000).
 
+``InterpolatingSqrt3Scheme``: the split, the generation parity, the sharp
+edges, the semi-sharp decay and the crease-curve ends are those of
+``catalog/sqrt3.py``; old vertices never move, so ``limit=True`` is the
+identity.  New points: the ternary 4-point rule on
+trisected sharp edges, and triangle points by the class of their corners.
+
 Sources: ../shared/reference/subdivision-rules.md §6.5 (U. Labsik, G. Greiner,
 "Interpolatory √3-subdivision", Eurographics 2000; OpenMesh
 ``Tools/Subdivider/Uniform/Sqrt3InterpolatingSubdividerLabsikGreinerT.hh``).
-
-The split, the generation parity, the sharp edges (boundary and effective
-sharpness >= 1), the semi-sharp decay and the crease-curve ends are those of
-``sqrt3.py`` (see its docstring).  Old vertices never move.  New points:
-
-- **Trisected sharp edges** (odd generations): the ternary 4-point rule
-  pl = -5/81 P1 + 20/27 P2 + 10/27 P3 - 4/81 P4, mirrored for pr (cubic Lagrange
-  interpolation at t = 1/3); P1, P4 continue the crease curve or are the
-  reflections 2 P2 - P3, 2 P3 - P2 at its ends.  A boundary point depends only
-  on boundary vertices.
-- **Triangle points.**  A corner vertex is *regular* (R) if it is smooth (fewer
-  than two sharp edges, not a corner) with valence 6, *irregular* (X) if smooth
-  with another valence, and *sharp* (S) otherwise.
-  - No sharp edge, R R R: 32/81 on each corner, -1/81 on each tip (the vertex
-    across each edge), -2/81 on the two outer ring neighbours of each corner.
-    Reproduces cubics.
-  - No sharp edge, some X: the mean of the X corners' vertex stencils: centre
-    8/9 and (4/27, -5/27, 4/27) at K = 3; 7/9 and (2/9, -1/9, -1/9, 2/9) at
-    K = 4; else centre 1 - a², w_i = [a² + 2a cos((2i+1)π/K) + 2a² cos((4i+2)π/K)]/K
-    with a = (2/3) cos(π/K), on the ring s_0..s_{K-1} counter-clockwise from
-    the corner's previous vertex in the triangle.  S corners are skipped, as
-    OpenMesh skips boundary vertices.
-  - No sharp edge, no X, some S and some R [choice]: the mean of the R corners'
-    vertex stencils at K = 6 (centre 2/3, 5/18 on the triangle's two other
-    vertices, -1/18 on the rest of the ring).  OpenMesh applies the 32/81
-    stencil there and walks past the boundary into whatever the boundary loop
-    holds; these stencils stay inside the corner's own ring instead, so they
-    never reach across a crease (a fully creased cube stays the cube).
-  - No sharp edge, S S S [choice]: the centroid.
-  - One sharp edge (a, b), even generations: 1/2 x + 1/3 (a + b) - 1/12 on the
-    tips across (b, x) and (x, a), where x is the opposite vertex; the vertex
-    stencil of x if x is X (OpenMesh).  On odd generations this triangle has no
-    point: it is split by pl and pr.
-  - Two sharp edges: 7/24 on their shared vertex, 3/8 on the other two, -1/24 on
-    the tip across the third edge; three sharp edges: the centroid (OpenMesh).
-
-Limit: every vertex of every level is on the limit surface (old vertices never
-move), so ``limit=True`` is the identity.
+Design notes: docs/sqrt3.md.
 """
 
 import numpy as np

@@ -1,24 +1,15 @@
 """The √3 split (Kobbelt 2000): a point per triangle, the old edges flipped.
 
 Topology only (the masks are in ``catalog/sqrt3.py`` and
-``catalog/sqrt3_interpolating.py``); subdivision-rules.md §6.  Every triangle
-gets a point joined to its three corners, and every old edge that is not
-*sharp* (effective sharpness >= 1, boundary edges included) is flipped, so it
-joins the points of its two triangles.  Parent corner c gives child face c:
-across a flipped edge (a, b) of faces f, g the triangles (a, P_g, P_f) and
-(b, P_f, P_g); a sharp edge keeps (a, b, P_f).  On a curve-refining step
-(odd generations) each sharp edge is trisected and its triangle (P2, P3, x)
-becomes (pl, pr, x) plus the two flip triangles of its other edges, whose
-apexes are pl and pr.  A triangle with two or more sharp edges on such a step
-(only inside local sub-meshes) gets a centroid and a fan, 3 + 2k triangles.
+``catalog/sqrt3_interpolating.py``).  ``sqrt3_split`` builds the child mesh by
+index arithmetic: parent corner c gives child face c, so a step makes exactly
+3F faces (more only where local sub-meshes have triangles with several sharp
+edges); on odd generations sharp edges are trisected.  ``sharp_features``
+classifies a level's vertices (corner, crease, dart, smooth); UVs go linearly
+(``corner_stencil``).
 
-``sharp_features`` classifies a level's vertices for the split and the masks:
-a *corner* has vertex sharpness >= 1 or three or more sharp edges, a *crease*
-vertex exactly two, a *dart* one, a smooth vertex none.
-
-UVs go linearly (``corner_stencil``): a child corner reads the corners of the
-parent face its point comes from (a centroid the face's mean, pl/pr the
-points at 1/3 along the edge).
+Sources: ../shared/reference/subdivision-rules.md §6.
+Design notes: docs/sqrt3.md.
 """
 
 from dataclasses import dataclass
