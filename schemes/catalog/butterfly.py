@@ -1,82 +1,17 @@
 """Modified butterfly subdivision (Zorin, Schröder & Sweldens 1996), interpolating.
 
+``ButterflyScheme`` on the 1-to-4 split (``refinement/splits.py``): vertices
+stay, each edge point is a mask picked by its edge class (the 4-point rule of
+``rules/four_point.py`` on sharp edges, the ten-point tension form, ZSS's
+extraordinary stencils, the fractional crease blend).  Options: ``tension`` w
+(0, the 8-point rule), ``variant`` ("modified" or "classic"); ``limit`` is the
+identity.
+
 Sources: ../shared/reference/subdivision-rules.md §5 (and §1.3-1.6 for creases,
 §9 for the facts the tests check); D. Zorin, P. Schröder, W. Sweldens,
-"Interpolating subdivision for meshes with arbitrary topology", SIGGRAPH 1996
-(ZSS); N. Dyn, D. Levin, J. A. Gregory, "A butterfly subdivision scheme for
-surface interpolation with tension control", ACM TOG 9(2), 1990 (DLG 1990) and
-"A 4-point interpolatory subdivision scheme for curve design", CAGD 4, 1987
-(DLG 1987); OpenMesh ``Tools/Subdivider/Uniform/ModifiedButterFlyT.hh``.
-
-The split is ``splits.triangle_split``: child points are [vertex points (N) |
-edge points (E)].  Vertex points are the parent vertices themselves (weight 1):
-the scheme interpolates, so original vertices never move.  Each edge point is
-one of the masks below, picked per edge class; every mask is written once
-and vectorised over its edges, with loops only over valence classes and ring
-positions.
-
-Which edges are "sharp".  The stencils treat an edge as a boundary when its
-effective sharpness is >= 1 (``sharpness.effective_sharpness`` makes boundary
-edges infinitely sharp).  A vertex with two or more sharp edges is a *sector
-vertex* ("B" below): its sharp edges cut its ring into sectors the way a
-boundary does.  A vertex with fewer is interior: regular ("R") at valence 6,
-extraordinary ("X") otherwise.  A vertex with one sharp edge (a dart) uses the
-interior rules; vertex sharpness alone does not cut a ring [choice: the scheme
-already keeps every vertex, so vertex sharpness only acts on crease curves].
-
-Edge points, by class:
-
-- **Sharp edge (s >= 1), boundary or crease**: the 4-point rule along its
-  polyline, 9/16 (a + b) - 1/16 (p_a + p_b) (§5.3, DLG 1987).  p_a, beyond a, is
-  the far end of a's other sharp edge when a has exactly two sharp edges;
-  otherwise (a dart end, a corner of >= 3 sharp edges) it is the
-  extrapolation 2a - b (§8.3).  Vertex sharpness tau = min(s_v, 1) blends
-  p_a = (1 - tau) far + tau (2a - b), so a sharp vertex ends the curve
-  [choice: the Corner rule of crease.cpp with OpenSubdiv's fractional blend].
-  A boundary edge point depends only on boundary vertices, so meshes sharing a
-  boundary polyline still share it (unless an interior crease of s >= 1 makes
-  one of its vertices a corner).
-- **Smooth edge, neither end X** (R-R, R-B, B-B): the ten-point tension form
-  E = (1/2 - w)(a1 + a2) + (1/8 + 2w)(b1 + b2) - (1/16 + w)(c1..c4) + w(d1 + d2)
-  (§5.1, DLG 1990, ZSS), w = 0 the classic 8-point rule.  R-R is the regular
-  rule; R-B and B-B follow OpenMesh, which uses the 8-point stencil when one end
-  is a boundary vertex and the other is regular or also on the boundary (§5.3;
-  Zorin's dedicated rules for edges next to boundary and crease vertices,
-  thesis and SIGGRAPH 2000 notes, were not available, so they are not used).
-  A wing c lying across a sharp edge P-Q of the triangle (P, Q, R) is
-  reflected, c = P + Q - R, as OpenMesh reflects missing wings across a
-  boundary [OpenMesh for boundaries; the same reflection across creases is our
-  choice, which keeps every stencil inside the crease sector].  d_i, beyond
-  a_i on the edge line, is a_i's ring neighbour opposite the edge at an R end
-  and the extrapolation 2a_i - a_j at a B end [choice: only used for w != 0;
-  OpenMesh has no tension].
-- **Smooth edge with an X end**: ZSS's extraordinary stencil of each X end,
-  E_a = 3/4 a + sum_j w_j s_j with s_0 the other end (K = 3: 5/12, -1/12, -1/12;
-  K = 4: 3/8, 0, -1/8, 0; K >= 5: (1/4 + cos(2 pi j/K) + 1/2 cos(4 pi j/K))/K),
-  averaged when both ends are X (§5.2, ZSS).  A B end contributes nothing,
-  as in OpenMesh (§5.3).  The X ring never crosses a crease sector: an X vertex
-  has at most one sharp edge, which does not split its ring.
-- **Fractional crease (0 < s < 1)**: s * crease point + (1 - s) * smooth point,
-  as OpenSubdiv blends its edge masks (§1.6).  The crease point is the 4-point
-  rule above along the polyline of *all* crease edges (s > 0) at its ends,
-  while a sharp edge's polyline follows only sharp edges [choice: so a weak
-  crease touching a boundary or a sharp crease does not bend it, and the edge
-  points of a crease of uniform sharpness s in (0, 1) are exactly
-  s * (their points at s >= 1) + (1 - s) * (their points at s = 0)].  The
-  smooth stencils treat a fractional edge as smooth.  Sharpness then decays
-  per level (``OneToFourScheme.refine``).
-
-These rules keep a fully creased cube a cube: every stencil of a smooth edge
-gathers points only across smooth edges, or reflects across sharp ones, so it
-stays in the plane of its face (a crease sector).
-
-``variant="classic"`` uses the ten-point form for every smooth edge whatever
-the valences (the original butterfly; for w = 0 MeshLab's ``MidPointButterfly``
-on every edge that does not touch a boundary); d at a non-regular end is then
-the extrapolation.
-
-Limit: the butterfly interpolates, so the vertices of every level already lie
-on the limit surface.  ``ButterflyScheme.limit`` returns the identity stencil.
+SIGGRAPH 1996; N. Dyn, D. Levin, J. A. Gregory, ACM TOG 9(2), 1990 and CAGD 4,
+1987; OpenMesh ``Tools/Subdivider/Uniform/ModifiedButterFlyT.hh``.
+Design notes: docs/butterfly.md.
 """
 
 import numpy as np
