@@ -1,76 +1,17 @@
 """Kobbelt's interpolatory quad scheme (Eurographics 1996), with tension.
 
+``KobbeltScheme`` on Catmull-Clark's quad split (``refinement/splits.py``):
+vertices stay, and every edge and face point is the 4-point rule
+(½ + w)(p1 + p2) - w(p0 + p3) with ``tension`` w (default 1/16), its outer
+points picked by the class of each end; sharp edges use
+``rules/four_point.py``.  ``quadrangulate=True`` (default) first splits
+non-quad input once linearly, ``False`` refuses it; ``limit`` is the identity.
+
 Sources: ../shared/reference/subdivision-rules.md §7 (L. Kobbelt,
 "Interpolatory subdivision on open quadrilateral nets with arbitrary
-topology", Computer Graphics Forum 15(3), Eurographics 1996), §8.3 (N. Dyn,
-D. Levin, J. A. Gregory, "A 4-point interpolatory subdivision scheme for curve
-design", CAGD 4, 1987), §1.3-1.6 (creases, OpenSubdiv), §9 (the facts the
-tests check).  The crease-curve rule is ``rules/four_point.py``, so
-the two interpolating schemes treat boundaries and creases alike.
-
-The split is Catmull-Clark's ``splits.quad_split`` on an all-quad mesh: child
-points are [vertex points (N) | edge points (E) | face points (F)].  Every mask
-below is the 4-point rule (½ + w)(p1 + p2) - w(p0 + p3) with tension w
-(default 1/16, the cubic (-1, 9, 9, -1)/16 rule); they differ only in where
-p0 and p3 come from.
-
-- **Vertex points**: the vertex itself.  The scheme interpolates.
-- **Sharp edge** (effective sharpness >= 1; boundary edges are infinitely
-  sharp): the 4-point curve rule along its boundary or crease polyline
-  (§7.3, §8.3), with the polyline continuation, the 2a - b extrapolation at
-  polyline ends and corners and the vertex-sharpness blend of
-  ``rules/four_point.py``.  Its tension form is exactly
-  (1 - 16w) * midpoint + 16w * (that 9/16, -1/16 rule).  A boundary edge point
-  depends only on boundary vertices (§7.3, C0 joins).
-- **Smooth edge (a, b)**: the 4-point rule along the edge's grid line,
-  p0 beyond a and p3 beyond b, each picked by the class of its end (the
-  vertex classes of ``butterfly.py``: a vertex with two or more sharp edges is
-  a *sector* vertex B; otherwise, dart included, it is regular R at valence
-  4 and extraordinary X else):
-  - R: the ring neighbour opposite b (the regular grid, §7.1).
-  - X of valence n, b = q_j: the virtual point (§7.2)
-    v = (4/n) Σ q_i - (q_{j-1} + q_j + q_{j+1}) + c (r_{j-2} + r_{j-1} + r_j + r_{j+1})
-    - (4c/n) Σ r_i, with c = 4w/(1 + 4w), q_i the edge neighbours and r_i the
-    diagonal vertex of the quad between q_i and q_{i+1}.  At n = 4 it is
-    q_{j+2}.  **[unverified against the paper]**: the formula is the one of a
-    third-party geometry-central implementation (§7.2).
-  - B: the extrapolation 2a - (mean of a's neighbours across smooth edges in
-    the sector of (a, b)), §7.3 (geometry-central's "2b - average of b's interior
-    neighbours").  [choice: the neighbours are taken across smooth edges within
-    the edge's own crease sector, so that a crease is a boundary for each side
-    and the mean is defined wherever those neighbours are themselves on the
-    boundary; geometry-central averages the neighbours that are not boundary
-    vertices.]  A regular boundary or crease vertex gives 2a - b.
-  **[implementation practice; unverified against the paper]** for B.
-- **Fractional crease** (0 < s < 1): s * crease point + (1 - s) * smooth point
-  (OpenSubdiv's edge blend, §1.6, as in ``butterfly.py``).  Every other stencil
-  treats such an edge as smooth.  Sharpness decays per level with the shared
-  ``sharpness.decrement`` (``QuadSplitScheme``).
-- **Face points**: the 4-point rule on the *new edge points* (§7.1): in the
-  direction of each pair of opposite edges (e, e') of the quad, on E_e, E_e'
-  and the edge points of the edges opposite e and e' in the quads across
-  them; where e is sharp (or a boundary) that outer point is the extrapolation
-  2E_e - E_e' instead (§7.3's (8 - ω, 8 + 2ω, -ω)/16 rule for faces at a
-  boundary).  The face point is the average of its two directions, which agree
-  on a regular grid (tensor product); near extraordinary vertices and
-  boundaries they differ, and the average is symmetric [choice, §7.2;
-  unverified against the paper].
-
-So the edge points are an aux stage (``LevelStencil``) and the main stage reads
-[parent | edge points].  On a regular grid the scheme is the tensor product of
-the 4-point rule and reproduces bicubics at w = 1/16 (bilinear functions only
-at other w, §9.2).  A fully creased cube stays the cube: every stencil of a
-face's points reads only points of that face's plane, and the rules reproduce
-the linear parametrisation there.
-
-Non-quad input: with ``quadrangulate=True`` (default) ``preparation`` asks for
-one linear quad split first (Simple subdivision: the original vertices stay;
-the Refiner's ``quadrangulate`` does it and keeps its stencil, so
-``Refiner.evaluate`` still takes the cage's positions).  The split carries creases unchanged (it is not a smoothing level,
-so sharpness does not decay in it).  ``quadrangulate=False`` refuses non-quads.
-
-Limit: interpolating, so every vertex of every level is on the limit surface;
-``limit`` is the identity stencil.
+topology", Computer Graphics Forum 15(3), Eurographics 1996), §8.3 (Dyn,
+Levin & Gregory, CAGD 4, 1987), §1.3-1.6 (creases, OpenSubdiv), §9.
+Design notes: docs/kobbelt.md.
 """
 
 import math
