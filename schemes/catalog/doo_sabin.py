@@ -1,69 +1,15 @@
 """Doo-Sabin subdivision on any polygon mesh, with Chaikin boundaries and creases.
 
-Sources: ../shared/reference/subdivision-rules.md §4 (D. Doo, M. Sabin,
-"Behaviour of recursive division surfaces near extraordinary points", CAD
+``DooSabinScheme`` (split ``doo_sabin_split``, regions from
+``refinement/dual.py``): a point per face corner, ``weights="doo_sabin"``
+(default) or ``"catmull_clark"``; F-faces, E-faces and vertex regions; feature
+edges split at ¾/¼ (Nasri).  ``limit()`` raises ``OptionError`` while
+semi-sharp features are still decaying.
+
+Sources: ../shared/reference/subdivision-rules.md §4 (D. Doo, M. Sabin, CAD
 10(6), 1978; E. Catmull, J. Clark, CAD 10(6), 1978, for the alternative
-weights; A. H. Nasri, "Polyhedral subdivision methods for free-form
-surfaces", ACM TOG 6(1), 1987, for boundaries), §8.2 (Chaikin), §9.
-
-One step (the split is ``doo_sabin_split``, by index arithmetic):
-
-- **Corner points**: every corner c of an m-gon gets a new point, child point c,
-  from its face's vertices p_0 = its vertex, p_1, ... in face order
-  (``weights="doo_sabin"``, Doo & Sabin: w_0 = 1/4 + 5/(4m),
-  w_i = (3 + 2 cos(2πi/m))/(4m); ``weights="catmull_clark"``, Catmull &
-  Clark's alternative: w_0 = 1/2 + 1/(4m), w_±1 = 1/8 + 1/(4m), else 1/(4m)).
-  Both are (9, 3, 1, 3)/16 on quads: on a regular grid every step is the knot
-  insertion of the biquadratic B-spline.
-- **F-faces** (one per face, its corner points), **E-faces** (one quad per
-  smooth edge, from the corner points at its two ends in its two faces) and
-  the **vertex regions** (the V-face of a smooth vertex: the corner points
-  around it), built as ``dual.py`` describes.
-- **Boundaries and creases** (Nasri's construction, ``dual.py``): a feature
-  edge (a, b) gets two split points P_a = ¾ a + ¼ b and P_b = ¼ a + ¾ b; each
-  of its faces gets half an E-face (next corner point, corner point, P_a, P_b)
-  and the halves meet along the leg P_a P_b; at a crease or boundary vertex
-  v the arcs of the ring are closed by the chord P_v(e1) P_v(e2).  So the
-  child's boundary polygon (and crease polyline) is exactly Chaikin's
-  refinement of the parent's, ¾/¼ on every edge (§8.2), and tends to the
-  quadratic B-spline of the original polygon; the two sides of a crease
-  share its points, so nothing opens.
-- **Corners and vertex creases**: a pinned vertex (``dual.py``: vertex
-  sharpness, ``edge_and_corner`` corners, three or more feature edges) keeps
-  a child point of its own, closing its arcs: the corner of a regular grid
-  gets the quad (corner point, P, v, P), so the boundary polygon becomes
-  Chaikin's with v kept (an interpolated end) and the whole grid is the
-  biquadratic B-spline of the grid with its boundary rows doubled (see the
-  tests).  A fully creased cube stays the cube.
-- **Semi-sharp creases** [choice; no published semi-sharp Doo-Sabin rule was
-  found, §4.4]: an edge of effective sharpness s is a feature while s > 0, so
-  it is sharp ⌊s⌋ steps and then blends, and its sharpness decays by 1 per
-  step as in OpenSubdiv.  A blending step (0 < s < 1) keeps the crease split
-  with P_a = s (¾ a + ¼ b) + (1 - s) m_a, m_a the midpoint of the two corner
-  points at a across the edge, where the smooth E-face would be: every
-  result is affine in s within each whole-number interval of s.  A pinned
-  point is likewise t v + (1 - t) (the centroid of its ring of corner
-  points, the smooth limit point of v), t its pinned share (vertex
-  sharpness, or the third feature edge's sharpness) clamped to 1.  Crease 0
-  (s = 0) is the smooth scheme exactly.  An s just above a whole number adds
-  the split, with its points where the smooth step has its edges, which
-  changes the limit a little (a flat mesh not at all; on a folded grid the
-  ridge rises by about 1e-6 of the crease's whole effect), so the result
-  moves monotonically from the smooth surface to the crease (tests) but is
-  not exactly continuous there: a dual scheme's crease needs points of its
-  own, which no placement makes invisible to the following smooth steps.
-
-Limit (``limit=True``): every face's centroid is on the limit surface (an
-F-face keeps the centroid of its face, since the weights sum to 1, and its
-nested F-faces shrink onto it), so a smooth vertex (or a dart) goes to the
-centroid of its next V-face, the mean of its corner points; on the regular
-grid that is the biquadratic B-spline at the peak of the vertex's basis
-function, (36 v + 6 Σ edge neighbours + Σ diagonal neighbours)/64.  A vertex
-on an infinitely sharp crease or a boundary goes to the midpoint of its next
-Chaikin leg, ¾ v + ⅛ (u + w); a vertex pinned forever stays.  Where
-semi-sharp features are still decaying there is no closed form and
-``limit()`` raises ``OptionError`` (subdivide until they are gone, or leave
-``limit`` off).
+weights; A. H. Nasri, ACM TOG 6(1), 1987, for boundaries), §8.2 (Chaikin), §9.
+Design notes: docs/dual-schemes.md.
 """
 
 from dataclasses import dataclass

@@ -1,71 +1,18 @@
 """Mid-Edge subdivision (Peters & Reif 1997) on any polygon mesh.
 
+``MidEdgeScheme`` (split ``mid_edge_split``, regions from
+``refinement/dual.py``): the new points are the edge midpoints, joined into an
+F-face per face and a V-face per vertex.  Steps alternate between inserting
+and averaging on boundaries and creases, so two steps are one Chaikin step;
+the count is carried in ``metadata["mid_edge_step"]`` (and, on odd levels,
+``metadata["mid_edge_crease_stars"]``), so subdividing a result again
+continues it.  ``limit()`` raises ``OptionError`` while semi-sharp features
+are still decaying.
+
 Sources: ../shared/reference/subdivision-rules.md §8.1 (J. Peters, U. Reif,
 "The simplest subdivision scheme for smoothing polyhedra", ACM TOG 16(4),
 1997), §8.2 (Chaikin, Lane-Riesenfeld), §9.
-
-One step (``mid_edge_split``, by index arithmetic; ``dual.py`` builds the
-vertex regions):
-
-- **New points** are the edge midpoints, ½ (a + b), child point e for edge e
-  (Peters & Reif's simplest scheme; their Fourier-tuned weights for
-  extraordinary vertices were not available, §8.1, and are not used).
-- **F-face** per face (the midpoints of its edges, in order) and **V-face**
-  per vertex (the midpoints of its edges, in ring order): each midpoint is
-  joined to the four midpoints that share a vertex and a face with it.  On a
-  regular quad grid the child grid is turned by 45° and shrunk by 1/√2, and
-  the limit is the four-direction (Zwart-Powell) box spline: two steps are
-  its refinement (¼, ½, ¼ over the three vertices of a quad at one corner).
-- **Boundaries and creases** (``dual.py``): midpoints alone would shrink a
-  boundary polygon to its midpoint polygon, so the steps alternate, as a
-  Chaikin step is linear subdivision then midpoint averaging (Lane &
-  Riesenfeld, §8.2).  On an *inserting* step (the 1st, 3rd, ... of a mesh)
-  every crease and boundary vertex keeps a point of its own (its star, at
-  the vertex); the two arcs of a crease vertex are closed through it (so the
-  ring points get no neighbour but the star), and a boundary vertex's ring
-  is a fan of triangles around it (so that the star has more than two edges
-  and one face only at a real corner); the boundary
-  polygon (or crease polyline) becomes its linear subdivision
-  (v_i, ½ (v_i + v_{i+1}), ...).  On an *averaging* step (the 2nd, 4th, ...)
-  crease vertices cut their ring into arcs closed by chords, so the polygon
-  becomes its midpoint polygon.  Two steps are one Chaikin step: after 2k
-  levels the boundary polygon is exactly k Chaikin steps of the original,
-  and it tends to the quadratic B-spline of the boundary polygon.  Both
-  sides of a crease share its midpoints and stars: nothing opens.  The
-  number of steps made is ``metadata["mid_edge_step"]``, carried by the
-  result with, on odd levels, its crease stars (``"mid_edge_crease_stars"``:
-  they have two edges, which Blender's two-edge rule would pin), so
-  subdividing it again continues the same sequence.
-- **Corners and vertex creases**: a pinned vertex (``dual.py``) keeps its star
-  on every step (the polygon is Chaikin's with that vertex kept), closing its
-  arcs through it where three or more feature edges meet and with a fan of
-  triangles otherwise; so with ``boundary="edge_and_corner"`` a corner
-  stays, and a fully creased cube stays the cube.
-- **Semi-sharp creases** [choice]: a feature while s > 0; the sharpness
-  decays by 1 per Chaikin step of the crease curve, that is on each
-  averaging step, so a crease of sharpness s is refined as a curve ⌊s⌋ times
-  (2⌊s⌋ steps) and then blends, as √3 counts its two-step curve refinement.
-  A blending star is t v + (1 - t) c, c the centroid of its ring of
-  midpoints, ½ v + ½ mean(neighbours) (the smooth limit point of v, see
-  below), t the mean share min(s, 1) of a crease star's two crease edges or
-  a pinned star's share, once per Chaikin pair: on an averaging step a star
-  stays where it is, and a crease changes only the connectivity (midpoints
-  are where they are anyway).  Crease 0 is the
-  smooth scheme exactly, and the result is affine in t within each
-  whole-number interval of s; where an interval starts, the crease
-  connectivity of that step appears (a star and its two arcs), which moves
-  the surface by a step towards the crease: the ridge of a folded grid rises
-  monotonically from crease 0 to 1 (tests), with such steps.
-
-Limit (``limit=True``): every face's centroid is on the limit surface (an
-F-face keeps its face's centroid and its nested F-faces shrink onto it), so
-a smooth vertex goes to the centroid of its next V-face, ½ v + ½ mean(its
-neighbours); an infinitely sharp crease or boundary vertex to the quadratic
-B-spline of its polyline: (u + 6 v + w)/8 when the next step inserts, and on
-an odd level ½ v + ¼ (u + w) for a star (u, w are midpoints of the curve
-whose B-spline it is) and v itself for a midpoint (it is a leg midpoint of
-that curve); a vertex pinned forever stays.  Where semi-sharp features are
-still decaying ``limit()`` raises ``OptionError``.
+Design notes: docs/dual-schemes.md.
 """
 
 from dataclasses import dataclass

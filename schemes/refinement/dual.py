@@ -1,55 +1,17 @@
 """Dual splits (Doo-Sabin, Mid-Edge): features, vertex regions and the child mesh.
 
 A dual scheme makes new points inside the old faces (Doo-Sabin: one per
-corner) or on the old edges (Mid-Edge: one per edge) and connects them into
-one face per old face (F-face), and one face, or a few, around each old
-vertex (its *vertex region*).  Doo-Sabin adds a quad per old edge (E-face).
+corner) or on the old edges (Mid-Edge: one per edge) and connects them into one
+F-face per old face and one face, or a few, around each old vertex (its vertex
+region); Doo-Sabin adds an E-face per old edge.  Feature edges (effective
+sharpness > 0) get split points both sides share, and cut each vertex region
+into arcs, closed by chords or through a star point (``classify``,
+``ring_order``, ``region_modes``, ``region_faces``, ``assemble``,
+``corner_stencil``).
+
 Sources: ../shared/reference/subdivision-rules.md §4 (Doo-Sabin, Nasri's
 boundaries), §8.1 (Mid-Edge), §8.2 (Chaikin).
-
-How boundaries and creases are carried onto the new faces
----------------------------------------------------------
-A *feature edge* is an edge of effective sharpness > 0: every boundary edge
-(``sharpness.effective_sharpness`` makes them infinitely sharp) and every
-creased edge.  A dual scheme has no point on an old edge unless it makes
-one, so a feature edge gets *split points* that both of its sides share:
-Doo-Sabin two Chaikin points per feature edge (each side gets its own half
-of the E-face, and the halves meet along the leg between the two points),
-Mid-Edge its midpoint.  The vertex region of a vertex is the ring of new
-points around it (Doo-Sabin: the corner points of its faces with the split
-points of its feature edges between them; Mid-Edge: the midpoints of its
-edges), in OpenSubdiv's counter-clockwise order.  The feature edges cut that
-ring into *arcs*, one per sector between two feature edges:
-
-- no feature edge, or one (a dart, where a crease ends): the whole ring is
-  one face, as in the smooth scheme (``WHOLE``);
-- two (a crease vertex, or a boundary vertex without interior creases): each
-  arc is a face, closed by the chord between the two split points; the two
-  faces of a crease vertex share that chord, so the crease polyline of the
-  child is split point, chord, split point...: both sides meet on it, with
-  no gap, and a boundary vertex has one arc (``ARCS``);
-- a *star*: a pinned vertex keeps a point of its own (its position, or a
-  blend, see the schemes), and so does, on Mid-Edge's inserting steps, every
-  crease and boundary vertex.  Each arc is closed through the star
-  (``STAR_ARCS``; a corner of a fully creased cube keeps its three quads
-  around the corner point), or the ring is a fan of triangles around it
-  (``STAR_FAN``); which, each scheme says (``region_modes`` is Doo-Sabin's:
-  arcs for two or more feature edges, a fan for fewer).  A vertex is pinned
-  when its effective vertex sharpness is > 0 (vertex creases,
-  ``boundary="edge_and_corner"`` corners), when three or more feature edges
-  meet there (OpenSubdiv's corner rule: the creases end at the vertex), and
-  when it has no face at all (a loose vertex, which is kept as a point).
-
-A face of only two points (a sector of one face without a star, a vertex of
-two faces in the smooth case) is left out, and its two sides are one edge.
-
-Child sharpness is carried on the child edges along the crease polylines:
-a leg along a feature edge (or a spoke from a star to a split point) takes
-that edge's sharpness, a chord takes the smaller sharpness of its two
-feature edges; a star takes its vertex's sharpness.  Each scheme decays
-them (``sharpness.decrement``), so a result subdivided again continues the
-same surface.  All loops below run over ring positions, face sizes or
-pointer-jumping rounds, never over vertices, edges or faces.
+Design notes: docs/dual-schemes.md.
 """
 
 from dataclasses import dataclass
