@@ -2,61 +2,19 @@
 
 ``limit_evaluate(mesh, scheme, face_ids, u, v)`` and ``LimitEvaluator`` give
 limit positions, first derivatives and unit normals (du x dv) of the
-Catmull-Clark and Loop limit surfaces, exactly (to round-off): they agree with
-``subdivide(..., limit=True)`` at every dyadic parameter.
+Catmull-Clark and Loop limit surfaces (``SCHEMES``), exactly (to round-off), as
+a ``LimitSample`` of (n, 3) float64 arrays; they agree with
+``subdivide(..., limit=True)`` at every dyadic parameter.  ``face_ids`` index
+``patch_mesh``'s faces (``base_face`` maps them to input faces, ``in_scope``
+marks those whose every parameter evaluates).  Quads:
+(u, v) in [0, 1]², (0, 0) = corner 0, u towards corner 1, v towards corner 3
+(OpenSubdiv's / Ptex's convention); triangles: barycentric, the point
+(1-u-v)·c0 + u·c1 + v·c2.  Where there is no tangent plane the row is NaN
+(``strict`` refuses it).
 
-Patches.  ``patch_mesh`` is, for Catmull-Clark, the mesh itself when it is
-all quads, else its first subdivision level (n-gons -> quads); for Loop, the
-mesh Loop refines: the mesh itself when it is all triangles, else its
-triangulation exactly as ``schemes.subdivide`` makes it (triangulate.py).
-``base_face`` maps each patch to its input face.  ``in_scope`` marks the
-patches whose every parameter evaluates.
-
-Parameters.  Quads: (u, v) in [0, 1]², u from corner 0 to corner 1, v from
-corner 0 to corner 3, (0, 0) = corner 0 (OpenSubdiv's / Ptex's convention).
-Triangles: barycentric (u, v), u + v <= 1, the point (1-u-v)·c0 + u·c1 + v·c2,
-so (0, 0), (1, 0), (0, 1) are corners 0, 1, 2.
-
-Methods (stam.py holds the per-scheme rules, read off the scheme's own masks):
-- a regular patch (every corner regular, smooth, interior): Catmull-Clark's 16
-  control points as a uniform bicubic B-spline, Loop's 12 as the quartic box
-  spline;
-- one extraordinary corner (valence N != 4 / 6), smooth and interior: Stam's
-  method (1998): the 2N + 8 / N + 6 control points, the eigen-decomposition of
-  the subdivision matrix A (cached per valence), and the regular sub-patch b at
-  level k = floor(-log2 max(u, v)) + 1 (Loop: -log2(u + v)) evaluated through
-  Λ^(k-1).  At the extraordinary vertex itself the position is the dominant
-  eigen-component; the parametric derivatives vanish (N = 3) or diverge there,
-  so ``du``/``dv`` there are the limit tangents along the patch's u and v edges
-  (the subdominant eigen-components, scaled as the regular case) and the normal
-  is exact;
-- a boundary / infinitely sharp crease / corner patch that is regular once
-  ghost points replace what lies across its sharp edges (``BOUNDARY``; CC: each
-  corner smooth valence 4, a crease vertex with 2 faces on this side, or a
-  corner; Loop: one sharp edge, crease ends with 3 faces on this side, apex
-  smooth valence 6): the same regular basis on the ghosted control points
-  (stam.py ``boundary_control`` states and derives the ghost rules: CC
-  2 P_b - P_i, corner 4C - 2B_u - 2B_v + I; Loop a + b - I);
-- anything else -- two or more extraordinary corners, semi-sharp creases,
-  extraordinary boundary / crease vertices, Loop corners, darts, valence-2
-  vertices -- is refined locally (only the faces around the pending patches)
-  with the scheme's own ``refine`` until each parameter falls in a patch of
-  the kinds above.  This is exact as well.  A point exactly at (or, after
-  SNAP_DEPTH = 48 steps, within 2^-48 of) a vertex that never gets a patch
-  takes the exact limit position from ``scheme.limit`` (the masks of
-  ``subdivide(..., limit=True)``) and the exact normal from the
-  eigen-analysis of the vertex's local subdivision matrix, per sector
-  between sharp edges (vertex_tangents.py; oriented by a point 0.3·2^-21
-  into the face).  The parametric derivatives need not exist there (they
-  vanish or diverge when the subdominant eigenvalue is not 1/2), so du / dv
-  are directions in the tangent plane: the derivatives 2^-24 (local units)
-  into the face, projected onto it.  No tangent plane, so NaN: interior
-  valence-2 vertices (the two faces' normals there are opposite), cone points
-  and corners whose faces meet at an angle.  Nothing in scope raises;
-  ``strict`` refuses those NaN rows, or if MAX_DEPTH is ever exhausted.
-
-No Python loop runs over points: loops are over valences, sub-patches and
-refinement levels.
+Sources: J. Stam, SIGGRAPH 1998 (Catmull-Clark; Loop course notes); the
+lecture's "Direct evaluation of the limit surface"; subdivision-rules.md §9.1,
+§9.3.  Design notes: docs/limit-evaluation.md.
 """
 
 from dataclasses import dataclass

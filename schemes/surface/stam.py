@@ -1,30 +1,18 @@
 """Patch rules for exact limit evaluation: control-point gathers, regular bases
 and Stam's eigenstructure, for Catmull-Clark quads and Loop triangles.
 
+``RULES`` maps each scheme to its patch rules (``QuadPatches``,
+``TrianglePatches``); ``eigenstructure`` is cached per (scheme, valence,
+options).  No mask is typed here: everything is read off the scheme's own
+``refine``.  Control points of a patch seen from its corner c0 of valence N:
+2N + 8 for quads, N + 6 for triangles (order: docs/limit-evaluation.md).
+
 Sources: J. Stam, "Exact Evaluation of Catmull-Clark Subdivision Surfaces at
 Arbitrary Parameter Values" (SIGGRAPH 1998) and "Evaluation of Loop
 Subdivision Surfaces" (SIGGRAPH 1998 course notes); lecture notes
 ../shared/reference/lecture-subdivision-surfaces.txt ("Direct evaluation of
-the limit surface"), subdivision-rules.md §9.1 (regular patches are bicubic
-B-splines / quartic box splines) and §9.3 (subdominant eigenvalues).
-
-No mask is typed here.  The subdivision matrix A of a patch whose corner 0 has
-valence N, and the "picking" rows P_b·Ā that give the control points of the
-three regular sub-patches, are read off one refinement step of a small
-synthetic mesh (the patch's N + 5 quads / N + 7 triangles) refined with the
-scheme's own ``refine`` (catmull_clark.py, loop.py), so they always agree with
-the masks that ``subdivide`` uses.  The eigen-decomposition of A is computed
-with NumPy once per (scheme, valence, options) and cached.  The regular
-Catmull-Clark patch is the uniform bicubic B-spline (closed form); the regular
-Loop patch (quartic box spline) is fitted exactly from the scheme's own
-limit positions at the 15 dyadic points of level 2 (a quartic is fixed by them).
-
-Control-point order of a patch seen from its corner c0 with valence N (the
-extraordinary corner, or corner 0 of a regular patch):
-  quads:     [v0, (e_j, d_j) for the N faces around v0 starting with the patch,
-              then 7 points beyond v1, v2, v3]                     2N + 8 points
-  triangles: [v0, e_j for the N edges around v0 starting with v1,
-              then 5 points beyond v1 and v2]                       N + 6 points
+the limit surface"), subdivision-rules.md §9.1 and §9.3.
+Design notes: docs/limit-evaluation.md.
 """
 
 import numpy as np

@@ -1,31 +1,14 @@
 """Exact limit normals at vertices that never get a patch.
 
-Boundary and crease vertices that are not regular, corners and darts get no
-B-spline / box-spline patch at any level, so ``LimitEvaluator`` cannot
-differentiate a patch there.  Their tangent plane comes from the eigen-analysis
-of the local subdivision matrix instead (Doo & Sabin 1978; Halstead, Kass &
-DeRose 1993, §3; Zorin's thesis, ch. 3): with S the matrix that maps a vertex's
-1-ring (the vertices of its faces) to the next level's 1-ring, and l_i its left
-eigenvectors ordered by |λ_i|, the limit position is l_0·P (λ_0 = 1) and the
-tangent plane is spanned by l_1·P and l_2·P, the subdominant components.
+``sector_normals`` gives the tangent plane of boundary and crease vertices
+that are not regular, corners and darts, per sector between sharp edges, from
+the eigen-analysis of the local subdivision matrix read off the scheme's own
+``refine``: the subdominant left eigenvectors l_1, l_2 span it.  NaN where
+there is none (interior valence 2, cone points, sectors whose subdominant
+eigen-space fixes no unique plane).
 
-Sectors.  Sharp edges at a crease or corner vertex split its faces into
-sectors; each sector's 1-ring is invariant by itself (the crease and corner
-vertex rules and the edge rules read only that sector), and the limit surface
-has one tangent plane per sector (a crease is a kink between them).  So S is
-built and analysed per sector, and a point gets the plane of the sector its
-face is in.
-
-S is read off the scheme's own ``refine`` step (one refinement of the faces
-around the vertex), so no mask is written twice.  Child ring vertices map to
-the parent ring as: the vertex point to the vertex, the edge point of edge
-(v, w) to w, and (Catmull-Clark) the face point of quad (v, a, x, b) to x.
-
-The vertex must be at a level where every face is a quad (Catmull-Clark) or a
-triangle (Loop) and semi-sharp creases have decayed, as the evaluator's
-"stuck" vertices are.  No tangent plane (NaN): interior valence 2, cone points
-(an infinitely sharp vertex with fewer than two sharp edges), and sectors
-whose subdominant eigen-space does not fix a unique plane.
+Sources: Doo & Sabin 1978; Halstead, Kass & DeRose 1993, §3; Zorin's thesis,
+ch. 3.  Design notes: docs/limit-evaluation.md.
 """
 
 import numpy as np
