@@ -6,10 +6,9 @@ Catmull-Clark and Loop limit surfaces (``SCHEMES``), exactly (to round-off), as
 a ``LimitSample`` of (n, 3) float64 arrays; they agree with
 ``subdivide(..., limit=True)`` at every dyadic parameter.  ``face_ids`` index
 ``patch_mesh``'s faces (``base_face`` maps them to input faces, ``in_scope``
-marks those whose every parameter evaluates).  Quads:
-(u, v) in [0, 1]², (0, 0) = corner 0, u towards corner 1, v towards corner 3
-(OpenSubdiv's / Ptex's convention); triangles: barycentric, the point
-(1-u-v)·c0 + u·c1 + v·c2.  Where there is no tangent plane the row is NaN
+marks those whose every parameter evaluates).  Quads: (u, v) in [0, 1]²,
+(0, 0) = corner 0, u towards corner 1, v towards corner 3 (OpenSubdiv's /
+Ptex's convention); triangles: barycentric, the point (1-u-v)·c0 + u·c1 + v·c2.  Where there is no tangent plane the row is NaN
 (``strict`` refuses it).
 
 Sources: J. Stam, SIGGRAPH 1998 (Catmull-Clark; Loop course notes); the
