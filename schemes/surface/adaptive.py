@@ -3,64 +3,17 @@
 ``adaptive_subdivide(mesh, scheme, max_level=6, flatness=..., camera=...)``
 chooses a level per *patch face* (``LimitEvaluator.patch_mesh``: quads for
 Catmull-Clark, triangles for Loop) and tessellates each patch as a regular
-grid of 2^level segments per side, every vertex evaluated ON THE LIMIT
-SURFACE by the ``LimitEvaluator`` (``evaluate.py``).
+grid of 2^level segments per side, every vertex evaluated on the limit surface
+by the ``LimitEvaluator`` (``surface/evaluate.py``).  ``flatness`` is in object
+units, ``camera`` a dict (``surface/camera.py``); with both the smaller level
+wins, with neither ``max_level`` is used everywhere.  Levels are counted from
+the input mesh; patches sharing an edge differ by at most one level, and
+transition faces are n-gons, so there are no cracks and no T-junctions.
+``AdaptiveTessellator`` keeps the grids of its last call for camera moves.
 
-Levels
-  - ``flatness`` (object units): the deviation ``d``, along the patch normal,
-    of the limit surface from the bilinear (quad) / linear (triangle)
-    interpolation of the patch's limit corners, at a few limit samples; the tessellation error of a
-    smooth patch falls as 4^-level, so level = ceil(log4(d / flatness)).
-  - ``camera`` (see ``camera_pixel_size``): the patch's projected size in
-    pixels, size / pixel_tolerance -> level = ceil(log2(size / tolerance)):
-    continuous level of detail as a function of distance (the lecture's
-    "continuous level of detail"); patches wholly outside the view are sized
-    ``offscreen_scale`` times smaller.
-  - both: the smaller of the two (a flat patch is not refined however large it
-    looks; a curved one no further than the pixel tolerance asks); neither:
-    ``max_level`` everywhere.
-  Levels are counted from the input mesh (as ``subdivide``'s), clamped to
-  [patch level, max_level], and balanced so that patches sharing an edge
-  differ by at most one level (``balance=True``).
-
-No cracks (the lecture's caveat: "subdividing one half but not the other can
-lead to tears where the different resolutions meet")
-  - vertices are identified topologically, never by welding: a patch vertex is
-    one vertex, a point on patch edge e at dyadic parameter k / 2^m (from
-    ``edges[e, 0]``) is one vertex, evaluated once from one side, face-interior
-    points belong to their face;
-  - each patch edge is tessellated at the finer of its two faces' levels; the
-    coarser face's cells along that edge take the fine side's extra points as
-    additional corners (transition faces are n-gons: a grid quad or triangle
-    with the extra points inserted on its boundary sides), so there are no
-    T-junctions. The result is a closed 2-manifold when the input is, with the
-    input's Euler characteristic.
-
-Carried data (only when the input has any)
-  - every output corner lies in one patch face at a known parameter, every
-    output vertex in its owner patch: UV maps and corner data are interpolated
-    linearly (bilinear on quads) from the patch's corner values, per corner, so
-    UV seams stay seams (Blender's UV Smooth "None": ``metadata["uv_smooth"]``);
-    point data (vertex groups: NaN = not a member) likewise from the patch's
-    vertex values, with carry.py's rules for NaN, ints and bools;
-  - the patch values are the input's (Loop: its triangulation's) or, for a
-    Catmull-Clark level-1 patch mesh, the linear level-1 values (the Refiner's
-    corner stencil for UVs, carry.py for point data);
-  - face data follows the base face, edge data (seams, sharp edges) the patch
-    edge (inner grid edges get 0 / False).
-
-Cost (``PatchGrids``)
-  - each patch's grid is evaluated in bulk: patches of one kind and level
-    share one weight matrix (grid parameters x control points: the B-spline /
-    box-spline basis, ghosted boundary patches, Stam's eigenbasis per valence),
-    applied to all their control points at once; patches that need local
-    refinement take the evaluator's refinement step and recurse on the
-    children; only points still pending after MAX_DESCENT steps (at vertices
-    that never get a patch) go through ``LimitEvaluator.evaluate``;
-  - a tessellator keeps the grids of its last call: a camera move evaluates
-    only the patches whose level changed;
-  - the output edges are numbered topologically (segments along patch edges,
-    then each patch's inner grid edges), without sorting vertex pairs.
+Source: the lecture's "continuous level of detail"
+(../shared/reference/lecture-subdivision-surfaces.txt).
+Design notes: docs/adaptive.md.
 """
 
 import types
