@@ -1,56 +1,17 @@
 """Face-varying (UV) refinement with Blender's UV smoothing modes.
 
-Blender hands each UV map to OpenSubdiv as a face-varying channel and picks
-the channel's ``Sdc::Options::FVarLinearInterpolation`` from the modifier's
-``uv_smooth`` (../shared/reference/blender-notes.md §3):
+Each UV map's corners are grouped into values (``uv_groups``), which become the
+points of an FVar mesh with the mesh's faces (``FVarMesh``): seams and mesh
+boundaries are its infinitely sharp boundary, and each ``uv_smooth`` mode pins
+some values (``mode_sharpness``), as Blender's modes map to OpenSubdiv's
+``FVarLinearInterpolation``.  The scheme's own masks then refine it with the
+same split, so its child corners are the result's corners one to one
+(``FVarRefinement``).  Schemes whose split can straddle a seam (√3, dual)
+carry UVs linearly instead.
 
-    none                                     FVAR_LINEAR_ALL (linear, no FVar mesh)
-    preserve_corners                         FVAR_LINEAR_CORNERS_ONLY
-    preserve_corners_and_junctions           FVAR_LINEAR_CORNERS_PLUS1
-    preserve_corners_junctions_and_concave   FVAR_LINEAR_CORNERS_PLUS2
-    preserve_boundaries (Blender's default)  FVAR_LINEAR_BOUNDARIES
-    smooth_all                               FVAR_LINEAR_NONE
-
-How it is computed here.  The corners of each vertex are grouped into FVar
-values as Blender's converter groups them (``uv_groups``).  The values become
-the points of an *FVar mesh* with the same faces and corners as the mesh:
-an edge whose two faces agree on the values at both ends is an interior FVar
-edge, any other edge (a seam, or a mesh boundary) gives FVar boundary edges
-(``FVarMesh``).  A value whose corners form more than one fan (a "bow-tie"
-in UV space) is split into one point per fan, each pinned.  The FVar mesh
-takes the vertex mesh's effective sharpness at every level (edges from
-their mesh edge, vertices from their mesh vertex, boundary rules included),
-FVar boundary edges are infinitely sharp, and each mode pins some values
-(infinite vertex sharpness, ``mode_sharpness``).  Then the *same scheme's
-masks* refine the FVar mesh with the *same split*, level by level; because
-the split numbers child corners from parent corners alone, the FVar child
-corners are the vertex result's corners one to one.
-
-That is OpenSubdiv's face-varying refinement restated: values whose
-neighbourhood matches the vertex topology use the vertex masks
-(primvarRefiner.h interpFVarFromVerts, the "matches" branch), a value on an
-FVar boundary is a corner or a crease (¾, ⅛, ⅛ on its two boundary
-neighbours) with the fractional blend where semi-sharp edges inside its
-span decay, and the edge points of discontinuous edges are the midpoints on
-each side (interpFVarFromEdges) - exactly the crease, corner and boundary
-rules of ``sharpness.vertex_point_parts`` applied to the FVar mesh.  Where
-the rules below say "pin", OpenSubdiv tags the value a corner (fvarLevel.cpp
-completeTopologyFromFaceValues).
-
-Limit (``limit=True``): the FVar mesh's limit masks (the scheme's own
-``limit`` on the FVar level), as OpenSubdiv's ``LimitFaceVarying``; Blender
-evaluates face-varying patches with Use Limit Surface on and agrees to float
-precision (tests/test_uv_smooth_blender.py).
-
-Schemes (``Scheme.face_varying``): Catmull-Clark and Kobbelt (the quad split),
-Loop and Butterfly (the 1-to-4 split) refine the FVar mesh with their own
-masks; for the interpolating two a pinned value ends the boundary's 4-point
-polyline, so Keep Boundaries makes their UV boundaries linear too.  Simple
-is linear in every mode (every edge and vertex infinitely sharp).  The √3
-schemes flip edges across old edges and the dual schemes (Doo-Sabin,
-Mid-Edge) build faces around old vertices and edges, so a child face can
-straddle a seam: their UVs are carried linearly, and the result's
-``metadata["uv_smooth"]`` says "none".
+Sources: ../shared/reference/blender-notes.md §3, subdivision-rules.md §10;
+OpenSubdiv ``far/primvarRefiner.h``, ``vtr/fvarLevel.cpp``.
+Design notes: docs/uv-smoothing.md.
 """
 
 import numpy as np
