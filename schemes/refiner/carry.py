@@ -1,36 +1,15 @@
 """How point and corner data ride along a refinement (``Refiner.result``).
 
-Blender's Subdivision Surface modifier (Catmull-Clark and Simple alike; bpy
-4.2 and 5.0.1 measured, see tests/test_carried_data_blender.py) moves only
-the positions (and UV maps) through the subdivision rules.  Every other point
-and corner attribute, vertex groups included, is interpolated *linearly*
-inside each base face (bilinear on the face's ptex quads):
+``carry_points`` and ``carry_corners``: for Catmull-Clark and Simple
+(``is_linear``) every attribute but positions and UV maps is interpolated
+linearly inside each base face, as Blender's modifier does (floats bilinear,
+ints rounded half away from zero, bools any-true, NaN vertex-group weights
+"not a member"); other schemes send floats through their own stencils and
+copy other data from the origin element.  Creases carry the decayed sharpness
+(``rules/sharpness.py``).
 
-- float: bilinear: vertex points copy, edge points are the edge's midpoint,
-  face points the face's centroid, recursively;
-- int: that value rounded half away from zero.  Quirk kept: at level 2 and
-  deeper, a point or corner that lies only in children of non-quad base faces
-  is interpolated from the level-1 values *already rounded* (Blender builds a
-  rounded ptex quad for every non-quad face); quads interpolate directly;
-- bool: True when any source with a non-zero weight is True;
-- float with NaN, the vertex groups' "not a member" (``operators/mesh_io``):
-  NaN counts as 0; the child is a member when its weight is not 0 or when it
-  is a copy of a member vertex (so a vertex between two members of weight 0
-  leaves the group, a base vertex of weight 0 stays in it, as Blender does).
-
-Where we differ from Blender on purpose:
-
-- INT8 and INT32_2D point attributes: Blender copies them onto the base
-  vertices and leaves every new vertex 0 (4.2 and 5.0.1); we treat them as
-  ints (linear, rounded);
-- ``crease_vert``: Blender interpolates it like any float attribute (0.8
-  becomes 0.4 at an edge midpoint), ``crease_edge`` it copies onto both halves;
-  ours carry the crease rules' decayed sharpness (``sharpness.py``), so one
-  level applied twice equals two levels.
-
-Other schemes keep their own rules: floats go through the scheme's stencils
-(NaN as above, "copy" meaning a composed stencil row of one entry 1.0), other
-data takes the value of its origin element.
+Source: Blender 4.2 and 5.0.1, measured (tests/test_carried_data_blender.py).
+Design notes: docs/carried-data.md.
 """
 
 import numpy as np
