@@ -1,37 +1,18 @@
 """Ray / subdivision-surface intersection by recursive splitting (the lecture's
 "Ray/surface intersection").
 
-A *part* is the control mesh of a piece of the surface: some core faces of a
-refined level plus the support rings that fix their limit surface (as
-``region.split_region`` cuts them).  The limit surface over the core lies in
-``control_bounds(part points, L)`` with ``L`` the scheme's Lebesgue constant
-(``bounds.py``), so:
+``intersect_ray(mesh, scheme, origin, direction)`` gives the first hit as a
+``RayHit`` or None; ``RayIntersector`` keeps its parts for many rays
+(``intersect_many``).  Each part (``surface/region.py``'s control mesh of a
+piece of surface) is bounded by ``control_bounds`` with the scheme's Lebesgue
+constant L (``surface/bounds.py``), dropped when the ray misses the box,
+refined until its control points lie within ``tolerance / (1 + L)`` of a
+plane, then intersected as planar polygons: the hit is within ``tolerance``
+(default 1e-4 x the bounding-box diagonal) of the limit surface along the
+flat piece's normal.
 
-1. every base face is a part, bounded by its support's box (vectorised);
-2. a part whose box the ray misses, or enters beyond the best hit so far, is
-   dropped (slab test); parts are taken nearest first, in batches (``WINDOW``),
-   so the nearest hit is found early and prunes the parts behind it;
-3. a part whose control points lie within ``tolerance / (1 + L)`` of a plane is
-   flat enough: the ray is intersected with its core faces as planar polygons
-   (fan triangles);
-4. otherwise the part is refined one level and its children are regrouped by
-   parent face into sub-parts, each again a region with its rings.
-
-Everything runs on whole arrays of (ray, part) pairs, many rays at once
-(``intersect_many``): the parts split in one step are cut out as one mesh of
-disjoint pieces and refined by one ``Refiner``; their sub-parts are grown,
-bounded and tested together and cut out only when they are split in turn.
-Parts and their children are kept, so later rays reuse them.
-
-What the tolerance means: a flat part's control points lie within
-``d = tolerance / (1 + L)`` of a plane, so its control polygon does and its
-limit surface lies within ``L * d`` of the same plane; the returned point is
-therefore within ``tolerance`` of the limit surface, measured along the flat
-piece's normal (along the ray that is ``tolerance / |cos(angle to the normal)|``).
-Rays that pass within about ``tolerance`` of the surface (grazing it or a
-silhouette) may be reported as hit or miss either way.  Default tolerance:
-1e-4 x the mesh's bounding-box diagonal.  A part still not flat at
-``max_depth`` refinements is treated as flat (the answer's ``depth`` says so).
+Source: ../shared/reference/lecture-subdivision-surfaces.txt.
+Design notes: docs/rays-and-regions.md.
 """
 
 from dataclasses import dataclass

@@ -1,28 +1,16 @@
 """Splitting a subdivision surface: the control mesh of part of the limit surface.
 
-Deleting the faces one does not want changes the surface that is left (the
-lecture's cube cut in two halves): the faces that remain lose the control
-points of their neighbours, and the cut edges become boundaries with boundary
-rules.  ``split_region(mesh, scheme, faces)`` keeps the chosen faces plus
-``rings`` rings of faces around them, the support of the chosen faces' limit
-surface for that scheme, so that refining the region reproduces the full
-surface over the chosen faces exactly, at every level and at the limit.
+``split_region(mesh, scheme, faces)`` keeps the chosen faces plus ``rings``
+rings of faces around them (default ``SUPPORT_RINGS[scheme]``, the smallest
+width that is exact, measured by ``measure_rings``), so that refining the
+``Region`` reproduces the full surface over the chosen faces exactly, at every
+level and at the limit.  Relative orders are kept; a region that would be a
+bow-tie grows until it is a manifold; triangle schemes and Kobbelt cut it from
+the prepared (triangulated or quadrangulated) mesh.
 
-``SUPPORT_RINGS`` is per scheme the smallest ring width that is exact.  It was
-measured, not guessed: ``measure_rings`` refines the region with 0, 1, 2, ...
-rings and compares the chosen faces' children with the full refinement
-(``tests/test_region.py`` checks the table against it and that one ring fewer
-is not exact).  A ring is every face sharing a vertex with the faces inside it.
-
-Relative orders are kept (vertices, edges, faces and corners of the region come
-in the order they have in the mesh), so the region refines its faces the way
-the whole mesh does.  A region whose outer faces would touch at a single
-vertex (a "bow-tie", which ``Topology`` refuses) grows by the faces around that
-vertex until it is a manifold; growing never costs exactness.
-
-Triangle schemes triangulate and Kobbelt quadrangulates before refining;
-the region is cut from that prepared mesh (triangulation looks at neighbouring
-quads, so the region must not re-triangulate on its own).
+Source: the lecture's cube cut in two halves
+(../shared/reference/lecture-subdivision-surfaces.txt).
+Design notes: docs/rays-and-regions.md.
 """
 
 from dataclasses import dataclass, field
