@@ -2,39 +2,15 @@
 of Mesh > Face > Subdivide Selected Faces, operators/edit_subdivide.py).
 
 ``subdivide_selected(pm, selected, scheme, levels)`` subdivides the selected
-faces as their own open submesh (the *region*) and puts them back in place of
-them; every other face keeps its corners, positions and attributes.
+faces as their own open submesh (the *region*, its seam vertices pinned) and
+puts them back in place of them; every other face keeps its corners,
+positions and attributes, and gets the seam's new points as extra corners.
 
-How the seam between the region and the rest stays closed
--------------------------------------------------------------
-- The region's boundary edges are boundary edges of the submesh, so every
-  scheme treats them as infinitely sharp (``sharpness.effective_sharpness``).
-  Every region vertex that an unselected face (or a loose edge) also uses is
-  *pinned*: it gets vertex crease 1 in the submesh, in addition to the user's
-  creases, so its child stays exactly where it is.
-- The pinned vertices' children are found from the refiner's stencils: the
-  child whose composed child-from-cage stencil row is exactly the unit row of
-  a pinned cage vertex p (its *anchor*).  The child boundary loop is walked
-  from each anchor, along the orientation of the child faces, to the next
-  anchor q; when (p, q) is a region boundary edge that some unselected face
-  uses, the child points passed on the way are that edge's new points, in
-  order.  No geometric search is involved.
-- Those points are inserted into each unselected face on that edge (it becomes
-  an n-gon, as with Blender's own Subdivide), in the face's own direction.  The
-  face's corner data (UVs and other corner attributes) at an inserted corner is
-  interpolated between its two corners on that edge with the parameter
-  t = w_q / (w_p + w_q), w the inserted point's stencil weights on p and q
-  (nearest corner for integer and boolean data).  Where a scheme puts the new
-  points off the straight edge the face simply gets them as corners, so there
-  is never a crack.
-- Result creases: the region's child edges and new vertices carry what the
-  refiner carries for the *user's* creases (decayed per level, so running the
-  operator again continues the surface); the pins are not written back, every
-  kept vertex keeps its own crease.
+Layout of the result: the kept old vertices in their old order, then the
+region's new vertices; the unselected faces in their old order, then the
+region's faces.  Kept old edges keep their order, the new edges follow.
 
-Vertices and faces of the result: the kept old vertices in their old order,
-then the region's new vertices; the unselected faces in their old order, then
-the region's faces.  Kept old edges keep their order, the new edges follow.
+Design notes: docs/selection.md.
 """
 
 import numpy as np
