@@ -1,42 +1,16 @@
 """Geometric figures of a PolyMesh: area, volume, dihedral angles, curvature.
 
-Pure NumPy, vectorised (no loop over vertices, edges or faces); used to
-compare a scheme's result with Blender's Catmull-Clark (``operators/compare.py``)
-and usable on their own.
+Pure NumPy, vectorised; used to compare a scheme's result with Blender's
+Catmull-Clark (``operators/compare.py``) and usable on their own.  Polygons
+are measured through ``triangulation(mesh)``, a fan around each non-triangle's
+centre.  ``surface_area``; ``signed_volume`` (positive outward, ``None`` for
+an open mesh, see ``is_closed``); ``dihedral_angles`` (degrees, the bending
+angle between face normals, interior edges only); ``angle_defects`` (summing
+to 2*pi*chi); ``gaussian_curvature`` (NaN at boundary vertices);
+``smoothness`` (the statistics ``compare`` reports, as dictionaries of plain
+floats, ``nan`` when there is nothing to measure).
 
-Polygons are measured through ``triangulation(mesh)``: triangles as they
-are, every other face as a **fan around its centre** (the mean of its
-corners, an extra point): n triangles (c_i, c_i+1, centre).  Exact for
-planar faces; for a non-planar quad it is the symmetric choice, independent
-of which corner the face starts at (a fan from the first corner picks one
-diagonal, and two programs that number the corners of the same quad
-differently would then measure different surfaces: with first-corner fans
-Blender's and our Catmull-Clark of Suzanne differ by 5e-5 in relative area,
-their vertices by 4e-7).
-
-- ``surface_area(mesh)``: sum of the triangles' areas.
-- ``signed_volume(mesh)``: divergence theorem, sum of det(a, b, c) / 6 over the
-  triangles; positive for outward (counter-clockwise) orientation.  Only
-  defined for **closed** meshes (every edge has exactly two faces): an open
-  mesh returns ``None`` (``is_closed`` tells which).
-- ``dihedral_angles(mesh)``: per interior edge (exactly two faces), the angle
-  between the two faces' normals (Newell normals) in degrees: 0 on a flat
-  region, 90 on a cube's edges (the "bending" angle, 180 minus the interior
-  dihedral angle).  Boundary edges have no dihedral angle and are left out.
-- ``angle_defects(mesh)``: per vertex, 2*pi minus the sum of its triangle
-  corner angles (interior vertices; the discrete Gaussian curvature
-  integrated over the vertex's region), pi minus the sum at boundary vertices
-  (the geodesic curvature of the boundary).  With ``centres=True`` the
-  defects of the face centres follow (0 for planar faces).  All of them sum
-  to exactly 2*pi*chi (Gauss-Bonnet, chi = V - E + F) for any mesh, closed or
-  not: the triangulation keeps chi and every triangle's angles sum to pi.
-- ``gaussian_curvature(mesh)``: angle defect / the vertex's share of the area
-  (each face's area split equally among its corners), interior vertices
-  only (NaN at boundary ones).
-- ``smoothness(mesh)``: the statistics of the above that ``compare`` reports.
-
-Statistics dictionaries hold plain floats (``nan`` when there is nothing to
-measure, for example no interior edge).
+Design notes: docs/metrics.md.
 """
 
 import numpy as np
