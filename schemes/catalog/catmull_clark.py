@@ -2,7 +2,8 @@
 
 Masks: ../shared/reference/subdivision-rules.md §1 (OpenSubdiv
 ``sdc/catmarkScheme.h``, ``sdc/scheme.h``), limit masks §3.  Creases use the
-shared rules in ``sharpness.py``; the split is ``splits.quad_split``.
+shared rules in ``rules/sharpness.py``; the split is ``quad_split``
+(``refinement/splits.py``).
 """
 
 import numpy as np

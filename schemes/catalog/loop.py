@@ -2,7 +2,8 @@
 
 Masks from OpenSubdiv ``sdc/loopScheme.h``; creases, corners and darts are the
 Hoppe et al. 1994 rules as OpenSubdiv implements them, through the shared
-``sharpness.vertex_point_parts``.  The split is ``splits.triangle_split``.
+``vertex_point_parts`` (``rules/sharpness.py``).  The split is
+``triangle_split`` (``refinement/splits.py``).
 """
 
 import numpy as np
