@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DIST = ROOT / "dist"
 
 # Top-level entries that must never be packed.
-FORBIDDEN_TOP_LEVEL = ("tests/", "bench/", "tools/", ".ci/", ".venv", "dist/",
+FORBIDDEN_TOP_LEVEL = ("tests/", "bench/", "tools/", "docs/", ".ci/", ".venv", "dist/",
                        "build/", "samples/", ".git", "Makefile")
 
 
