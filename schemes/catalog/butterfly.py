@@ -29,7 +29,7 @@ TENSION_RANGE = (-1.0 / 16.0, 1.0 / 8.0)
 
 
 class ButterflyScheme(Interpolating, OneToFourScheme):
-    """The modified butterfly on the 1-to-4 split (see the module docstring)."""
+    """The modified butterfly on the 1-to-4 split (docs/butterfly.md)."""
     name = "butterfly"
     options = {"triangulate": True, "tension": 0.0, "variant": "modified"}
 
@@ -66,7 +66,7 @@ def vertex_point_entries(n):
 
 def edge_point_entries(topology, edge_s, vertex_s, tension, variant, row_offset):
     """Edge points (E rows from ``row_offset``): classify the edges and their ends
-    and apply each mask to its class (module docstring)."""
+    and apply each mask to its class (docs/butterfly.md)."""
     n_edges = topology.n_edges
     boundary = topology.boundary_edges
     sharp = (edge_s >= SHARP) | boundary

@@ -279,7 +279,7 @@ def subdivide_curve(points, scheme=None, levels=1, *, closed=False, kernel=None,
     """Refine a polyline ``levels`` times; returns an (M, d) float64 array.
 
     Give exactly one of ``scheme`` (one of ``CURVE_SCHEMES``) and ``kernel``
-    (a list of taps, normalised rule by rule, see the module docstring).
+    (a list of taps, normalised rule by rule, see docs/curves.md).
     ``tension`` is the 4-point scheme's w (1/16 reproduces cubics); the other
     schemes ignore it.  Open curves (``closed=False``) keep their end points;
     closed curves are periodic.  M is N * 2**levels for closed curves and

@@ -50,7 +50,7 @@ WEIGHT_RULES = {"doo_sabin": doo_sabin_weights, "catmull_clark": catmull_clark_w
 
 
 class DooSabinScheme(Scheme):
-    """Doo-Sabin on any polygon mesh (see the module docstring)."""
+    """Doo-Sabin on any polygon mesh (docs/dual-schemes.md)."""
     name = "doo_sabin"
     options = {"weights": "doo_sabin"}
 
@@ -139,7 +139,7 @@ class DooSabinLayout:
 
 
 def doo_sabin_split(parent, features, rule=doo_sabin_weights):
-    """Doo-Sabin's child mesh (module docstring); returns (Split, layout, child mesh).
+    """Doo-Sabin's child mesh (docs/dual-schemes.md); returns (Split, layout, child mesh).
     ``rule`` gives the corner weights, which the per-corner (UV) stencil uses too.
 
     Child edges: [F-edge per corner c (c, next c) | a cross edge per corner d whose
@@ -334,7 +334,7 @@ def corner_weight_parts(topology, corners, rows, scale, rule, to_corners=False):
 
 
 def point_parts(topology, features, layout, rule):
-    """Every child point: corner points, split points, stars (module docstring)."""
+    """Every child point: corner points, split points, stars (docs/dual-schemes.md)."""
     n_c = topology.n_corners
     corners = np.arange(n_c, dtype=INDEX)
     parts = corner_weight_parts(topology, corners, corners, np.ones(n_c), rule)
@@ -392,7 +392,7 @@ def star_parts(topology, features, vertices, rows, rule):
 
 # ------------------------------------------------------------------- limit
 def limit_stencil(topology, features, rule):
-    """Limit positions (module docstring): V-face centroid, Chaikin leg midpoint or
+    """Limit positions (docs/dual-schemes.md): V-face centroid, Chaikin leg midpoint or
     the pinned point itself; raises OptionError where semi-sharp features decay."""
     n = topology.n_vertices
     cv, edges = topology.corner_verts, topology.edges

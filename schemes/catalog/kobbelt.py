@@ -30,7 +30,7 @@ TENSION_RANGE = (0.0, (math.sqrt(5.0) - 1.0) / 8.0)   # 4-point curve C1 for 0 <
 
 
 class KobbeltScheme(Interpolating, QuadSplitScheme):
-    """Kobbelt's interpolatory scheme on the quad split (see the module docstring)."""
+    """Kobbelt's interpolatory scheme on the quad split (docs/kobbelt.md)."""
     name = "kobbelt"
     options = {"quadrangulate": True, "tension": 1.0 / 16.0}
 
@@ -80,7 +80,7 @@ def _identity(count, row_start, col_start):
 
 
 def edge_point_entries(topology, edge_s, vertex_s, sharp, w, place):
-    """Edge points: s * crease point + (1 - s) * smooth point (module docstring)."""
+    """Edge points: s * crease point + (1 - s) * smooth point (docs/kobbelt.md)."""
     boundary = topology.boundary_edges
     share = np.where(boundary, 1.0, np.clip(edge_s, 0.0, 1.0))   # crease share s
     rows = np.arange(topology.n_edges, dtype=INDEX)
@@ -106,7 +106,7 @@ def crease_point_entries(topology, rows, scale, sharp, crease, vertex_s, w, plac
 
 def smooth_point_entries(topology, rows, scale, sharp, w, place):
     """(½ + w)(a + b) - w(p_a + p_b) along the edge's grid line (§7.1), the points
-    beyond each end by the end's class (module docstring)."""
+    beyond each end by the end's class (docs/kobbelt.md)."""
     cv = topology.corner_verts
     parts = []
     if w != 0.0:

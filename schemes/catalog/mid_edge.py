@@ -35,7 +35,7 @@ STASH = "_mid_edge_base"          # check_input -> predict_faces
 
 
 class MidEdgeScheme(Scheme):
-    """Peters & Reif's mid-edge scheme (see the module docstring)."""
+    """Peters & Reif's mid-edge scheme (docs/dual-schemes.md)."""
     name = "mid_edge"
 
     def base_level(self, mesh, topology, use_creases, options):
@@ -166,7 +166,7 @@ class MidEdgeLayout:
 
 
 def mid_edge_split(parent, features, insert):
-    """Mid-Edge's child mesh (module docstring); returns (Split, layout).
+    """Mid-Edge's child mesh (docs/dual-schemes.md); returns (Split, layout).
 
     Child edges: [one per parent corner c, from the midpoint of its incoming
     edge to that of its outgoing edge, shared by c's F-face and its vertex's
@@ -317,7 +317,7 @@ def _smooth_star_parts(topology, vertices, rows, share):
 
 # ------------------------------------------------------------------- limit
 def limit_stencil(topology, features, insert, crease_stars):
-    """Limit positions (module docstring); OptionError where semi-sharp features decay."""
+    """Limit positions (docs/dual-schemes.md); OptionError where semi-sharp features decay."""
     n = topology.n_vertices
     edges = topology.edges
     pinned, crease = dual.settled_limit_vertices(

@@ -35,7 +35,7 @@ BSPLINE_VERTEX_MASK = (4.0 / 27.0, 19.0 / 27.0)                   # (each neighb
 
 
 class Sqrt3SplitScheme(TriangleScheme):
-    """Schemes on the √3 split with its generation parity (module docstring); a
+    """Schemes on the √3 split with its generation parity (docs/sqrt3.md); a
     subclass gives ``point_parts``, the stencil of the child points."""
 
     def predict_faces(self, topology, levels, options):
@@ -80,7 +80,7 @@ class Sqrt3SplitScheme(TriangleScheme):
 
 
 class Sqrt3Scheme(Sqrt3SplitScheme):
-    """Kobbelt's √3 subdivision (see the module docstring)."""
+    """Kobbelt's √3 subdivision (docs/sqrt3.md)."""
     name = "sqrt3"
 
     def point_parts(self, topology, features, layout, refine_curves):

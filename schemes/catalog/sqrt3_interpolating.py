@@ -26,7 +26,7 @@ TWO_EDGES_SHARED, TWO_EDGES_OTHER, TWO_EDGES_TIP = 7.0 / 24.0, 3.0 / 8.0, -1.0 /
 
 
 class InterpolatingSqrt3Scheme(Interpolating, Sqrt3SplitScheme):
-    """Labsik-Greiner interpolatory √3 on the √3 split (see the module docstring)."""
+    """Labsik-Greiner interpolatory √3 on the √3 split (docs/sqrt3.md)."""
     name = "sqrt3_interpolating"
 
     def point_parts(self, topology, features, layout, refine_curves):
@@ -52,7 +52,7 @@ def vertex_weights(valence):
 
 
 def triangle_point_parts(topology, features, layout):
-    """Stencil parts of the triangle points (module docstring), by triangle class."""
+    """Stencil parts of the triangle points (docs/sqrt3.md), by triangle class."""
     n_faces = topology.n_faces
     cv, cf = topology.corner_verts, topology.corner_faces
     nxt, prv = topology.next_corners(), topology.prev_corners()

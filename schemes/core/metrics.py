@@ -190,7 +190,7 @@ def angle_defects(mesh, *, centres=False):
     """(N,) 2*pi - angle sum at interior vertices, pi - angle sum at boundary
     vertices, 0 at vertices no face uses; ``centres=True``: (N + K,), the
     defects of the K face centres of ``triangulation`` appended (see the
-    module docstring)."""
+    docs/metrics.md)."""
     points, triangles, _ = triangulation(mesh)
     angles = corner_angles(points, triangles)
     total = np.bincount(triangles.ravel(), weights=angles.ravel(), minlength=len(points))

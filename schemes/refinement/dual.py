@@ -31,7 +31,7 @@ SELF, ALONG_OUT, ALONG_IN, AT_VERTEX = 0, 1, 2, 3      # where a child corner re
 # ------------------------------------------------------------------ features
 @dataclass
 class Features:
-    """Feature edges and pinned vertices of one level (module docstring)."""
+    """Feature edges and pinned vertices of one level (docs/dual-schemes.md)."""
     edge: np.ndarray          # (E,) bool: effective sharpness > 0, boundary included
     edge_t: np.ndarray        # (E,) crease share min(s, 1): 1 sharp, 0 smooth
     edge_infinite: np.ndarray  # (E,) bool: stays sharp forever (boundary, crease 1.0)
@@ -184,7 +184,7 @@ class RegionFaces:
 
 
 def region_faces(loops, first_new_edge):
-    """Build the vertex-region faces of every region (see the module docstring)."""
+    """Build the vertex-region faces of every region (docs/dual-schemes.md)."""
     loops = _rotated_to_split(loops)
     parts = [_whole_faces(loops), _arc_faces(loops, first_new_edge)]
     parts.append(_fan_faces(loops, first_new_edge + len(parts[1][5]) // 2))

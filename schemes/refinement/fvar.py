@@ -72,7 +72,7 @@ class FVarMesh:
 
     @classmethod
     def from_groups(cls, mesh_topology, group):
-        """Values = the fans of each group around its vertex (module docstring).
+        """Values = the fans of each group around its vertex (docs/uv-smoothing.md).
 
         Also returns (lead corner of each value's group, nonmanifold (V,)): a
         group with more than one fan is OpenSubdiv's "disjoint" span."""

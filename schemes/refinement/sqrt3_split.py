@@ -28,7 +28,7 @@ SHARP = 1.0          # effective sharpness from which an edge or vertex is sharp
 @dataclass
 class SharpFeatures:
     """Which edges are sharp (effective sharpness >= 1) and what that makes the
-    vertices and faces of one level (module docstring)."""
+    vertices and faces of one level (docs/sqrt3.md)."""
     sharp_edge: np.ndarray        # (E,) bool
     corner: np.ndarray            # (N,) bool: vertex sharpness >= 1 or >= 3 sharp edges
     crease: np.ndarray            # (N,) bool: exactly two sharp edges, not a corner
@@ -79,7 +79,7 @@ SMOOTH_FACE, SHARP_CORNER, AFTER_SHARP, BEFORE_SHARP = 0, 1, 2, 3   # corner rol
 def sqrt3_split(parent, features, refine_curves):
     """The √3 split of an all-triangle level; returns (Split, Sqrt3Layout).
 
-    Child face c comes from parent corner c (module docstring); triangles with
+    Child face c comes from parent corner c (docs/sqrt3.md); triangles with
     two or more sharp edges on a curve-refining step (only in sub-meshes) add
     two fan triangles per sharp edge after those.
     """
@@ -274,7 +274,7 @@ class _SplitOrigins:
 
     def corner_sources(self):
         """Per child corner: a parent corner r and weights on (r, next r, prev r),
-        the linear face-varying value there (module docstring)."""
+        the linear face-varying value there (docs/sqrt3.md)."""
         if self._sources is not None:
             return self._sources
         parent = self.parent

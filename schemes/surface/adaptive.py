@@ -475,7 +475,7 @@ def adaptive_subdivide(mesh, scheme, *, max_level=6, flatness=None, camera=None,
     the ``LimitEvaluator`` (boundary, use_creases, scheme options).
     The result's face attribute ``adaptive_level`` is each face's level; UV
     maps, vertex groups and other attributes ride along linearly inside each
-    patch (see the module docstring).
+    patch (docs/adaptive.md).
     """
     tess = AdaptiveTessellator(mesh, scheme, evaluator=evaluator, **options)
     levels = tess.patch_levels(max_level=max_level, flatness=flatness, camera=camera,

@@ -51,7 +51,7 @@ _REFINER_KEYS = ("boundary", "limit", "use_creases", "max_faces", "uv_smooth", "
 # ------------------------------------------------------------------ public API
 def lebesgue_constant(scheme, **options):
     """L = sup_t Σ_i |N_i(t)| of ``scheme`` with its ``options`` (>= 1; exactly 1
-    for non-negative schemes), from the scheme's own masks (module docstring).
+    for non-negative schemes), from the scheme's own masks (docs/bounds.md).
 
     Refiner keywords (``boundary``, ``limit``, ...) are accepted and ignored:
     L is taken over both boundary modes and with creases.  Cached per
@@ -191,7 +191,7 @@ def _region(mesh, centre, sector=None, per_sector=0, rings=2):
 
 def configurations(quads, rings=4, full=True):
     """[(name, mesh, region faces or None for all, boundary modes)] for triangle
-    (quads=False) or quad (quads=True) schemes (module docstring).  ``full=False``
+    (quads=False) or quad (quads=True) schemes (docs/bounds.md).  ``full=False``
     is the smaller set ``lebesgue_constant`` uses; the tests check that it
     reaches the maximum of the full set."""
     regular = 4 if quads else 6
@@ -432,7 +432,7 @@ def _converged(history):
 
 
 def _margin(history):
-    """The safety margin above the sampled value (module docstring)."""
+    """The safety margin above the sampled value (docs/bounds.md)."""
     d = np.diff([1.0] + list(history))
     last = float(d[-1])
     previous = float(d[-2]) if len(d) > 1 else last

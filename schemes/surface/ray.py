@@ -233,7 +233,7 @@ def intersect_ray(mesh, scheme, origin, direction, *, tolerance=None, max_depth=
     surface of ``mesh`` under ``scheme``: a RayHit (t is the distance along the
     unit direction) or None.  ``tolerance`` (default 1e-4 x the bounding-box
     diagonal) bounds the hit point's distance from the limit surface along the
-    flat piece's normal (module docstring).  ``options`` are the scheme's
+    flat piece's normal (docs/rays-and-regions.md).  ``options`` are the scheme's
     options and ``boundary``.  For many rays keep one ``RayIntersector``."""
     return RayIntersector(mesh, scheme, tolerance=tolerance, max_depth=max_depth,
                           **options).intersect(origin, direction)

@@ -127,7 +127,7 @@ def subdivide_selected(pm, selected, scheme, levels=1, *, boundary="edge_only",
     """Subdivide the faces ``selected`` (bool per face) of ``pm`` in place.
 
     Returns ``(result, new_faces)``: the whole new PolyMesh and a bool mask of
-    its faces that come from the region (see the module docstring for the
+    its faces that come from the region (see docs/selection.md for the
     layout).  ``pm`` may hold loose edges (edges no corner uses); they are
     kept.  Raises the ``schemes`` errors (``SubdivisionError``) on input the
     scheme refuses, over the face budget, or when the seam cannot be closed.
