@@ -6,7 +6,7 @@
   corners with the highest index first, its head leads a group, every
   remaining corner within the limit on both axes (float32) and of the same
   winding (``cross_poly_v2 > 0``, float32, the trapezium rule) joins it, not
-  transitively.
+  transitively (bpy 4.2, 5.0 and 5.3 behave so, zero-area UV faces included).
 - ``FVarMesh``: values and FVar edges counted by brute force.
 - ``FVarRefinement`` through facts that hold for OpenSubdiv's face-varying
   rules (subdivision-rules.md §10): with no FVar boundary other than the
@@ -121,6 +121,24 @@ def test_grouping_is_not_transitive_and_the_newest_corner_leads():
     assert group[c3] == c3 and group[c2] == c3
     assert group[c1] == c1 and group[c0] == c1
     assert np.array_equal(group, blender_groups(grid, uv))
+
+
+def test_a_zero_area_uv_face_joins_its_counter_clockwise_neighbours():
+    """cross_poly_v2 of a zero-area UV face is 0, so its winding flag (> 0) is that
+    of a counter-clockwise face and equal UVs join across.  Checked against the
+    modifier in bpy 4.2, 5.0 and 5.3 (their results agree to float32 with the
+    values joined and differ by 0.1 with them split).  Blender's current main
+    source writes the flag as cross < 0, which would split them."""
+    grid = meshes.open_grid(3, 2, bump=0.0)        # face 2 = (3, 6, 7, 4), beside face 0
+    uv = grid.positions[grid.corner_verts, :2] / 4
+    start = grid.face_offsets[2]
+    assert grid.faces()[2] == (3, 6, 7, 4)
+    uv[start:start + 4] = [[0.25, 0.0], [0.25, 0.6], [0.25, 0.8], [0.25, 0.25]]  # a line
+    assert not blender_winding(uv[start:start + 4])
+    group = uv_groups(Topology.of_mesh(grid), uv)
+    assert np.array_equal(group, blender_groups(grid, uv))
+    at_3 = np.flatnonzero(grid.corner_verts == 3)
+    assert len(np.unique(group[at_3])) == 1, "vertex 3: one value for both faces"
 
 
 def test_grouping_compares_in_float32():
