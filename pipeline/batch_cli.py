@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Batch processing for pipelines and CI: subdivide many asset files headless.
+"""Batch processing for pipelines and CI: subdivide many asset files headless
+(the command line; ``batch_workers.py`` runs the workers, and
+``operators/batch_io.py`` processes each asset inside Blender).
 
     .venv/bin/python tools/batch.py ASSET_OR_FOLDER... --out OUT [--scheme loop] [--levels 2]
     blender --background --factory-startup --python tools/batch.py -- ASSET_OR_FOLDER... --out OUT
@@ -7,7 +9,7 @@
 How a run goes:
 
 - **Discovery.** Files and folders (searched recursively) with the extensions
-  of ``batch_io.INPUT_FORMATS``, sorted by their path relative to the folder
+  of ``batch_job.INPUT_FORMATS``, sorted by their path relative to the folder
   given, so every run and every machine sees the same list.
 - **Sharding.** ``--shard i/n`` keeps the assets whose relative path hashes
   (SHA-1) to ``i`` of ``n``: deterministic across machines, and an asset
@@ -16,7 +18,7 @@ How a run goes:
 - **Workers.** This process never imports ``bpy``'s scene state itself: it
   starts ``--jobs`` worker processes (the same interpreter: this Python, or
   the Blender binary in background mode), each given a fixed share of the
-  assets in order. A worker calls ``batch_io.process_file`` per asset and
+  assets in order. A worker calls ``operators.batch_io.process_file`` per asset and
   writes that asset's JSON summary atomically. If a worker dies (a crash in
   an importer) or an asset exceeds ``--timeout``, the asset it was on is
   marked failed and a new worker continues with the rest: one bad file never
@@ -34,17 +36,20 @@ How a run goes:
 
 import argparse
 import hashlib
-import json
 import os
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-INPUT_FORMATS = ("blend", "obj", "ply", "stl", "glb", "gltf")   # = batch_io.INPUT_FORMATS
+from .batch_job import INPUT_FORMATS, format_of
+from .batch_workers import failed_summary, run_workers
+from .files import write_json
+
+__all__ = ["build_parser", "script_arguments", "parse_value", "parse_pairs", "parse_override",
+           "parse_shard", "make_job", "discover", "shard_of", "output_path", "summary_path",
+           "run", "main", "Reporter", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE"]
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
-POLL_S = 0.1
 
 
 # ============================================================ command line
@@ -157,16 +162,12 @@ def discover(inputs):
         given = Path(given)
         if given.is_dir():
             for path in given.rglob("*"):
-                if path.is_file() and _format_of(path) in INPUT_FORMATS:
+                if path.is_file() and format_of(path) in INPUT_FORMATS:
                     found.setdefault(path.resolve(), path.relative_to(given).as_posix())
         else:            # a file (or a missing path: it fails as an asset, with its name)
             found.setdefault(given.resolve() if given.exists() else given, given.name)
     return sorted(((source, relative) for source, relative in found.items()),
                   key=lambda item: (item[1], str(item[0])))
-
-
-def _format_of(path):
-    return Path(path).suffix.lower().lstrip(".")
 
 
 def shard_of(relative, count):
@@ -177,7 +178,7 @@ def shard_of(relative, count):
 
 def output_path(out_dir, relative, fmt):
     relative = Path(relative)
-    return Path(out_dir) / relative.with_suffix("." + (fmt or _format_of(relative)))
+    return Path(out_dir) / relative.with_suffix("." + (fmt or format_of(relative)))
 
 
 def summary_path(out_dir, relative):
@@ -189,8 +190,6 @@ def summary_path(out_dir, relative):
 # ================================================================= the run
 def run(argv=None):
     arguments = script_arguments(argv)
-    if arguments[:1] == ["--worker"]:          # started by run_workers
-        return worker_main(Path(arguments[1]))
     parser = build_parser()
     args = parser.parse_args(arguments)
     try:
@@ -220,7 +219,7 @@ def run(argv=None):
     for task in tasks:
         refusal = _refusal(task, args) or _collision(task, claimed)
         if refusal:
-            results[task["relative"]] = _failed(task, refusal)
+            results[task["relative"]] = failed_summary(task, refusal)
             write_json(task["summary"], results[task["relative"]])
             report.done(results[task["relative"]])
         else:
@@ -245,7 +244,7 @@ def _refusal(task, args):
     source, destination = Path(task["source"]), Path(task["destination"])
     if not source.is_file():
         return f"{source}: no such file"
-    if _format_of(source) not in INPUT_FORMATS:
+    if format_of(source) not in INPUT_FORMATS:
         return f"{source}: not an asset file (expected {', '.join(INPUT_FORMATS)})"
     if destination.resolve() == source.resolve() and not args.overwrite_inputs:
         return (f"{destination}: the output would replace its input; "
@@ -268,179 +267,8 @@ def _collision(task, claimed):
 
 def _failed(task, error):
     return {"relative": task["relative"], "input": task["source"], "output": None,
-            "format": _format_of(task["destination"]), "status": "failed", "error": error,
+            "format": format_of(task["destination"]), "status": "failed", "error": error,
             "warnings": [], "seconds": 0.0, "objects": []}
-
-
-# ================================================================ workers
-def worker_command():
-    """How to start this script again: the same Python, or the Blender binary."""
-    script = str(Path(__file__).resolve().parent.parent / "tools" / "batch.py")
-    binary = _blender_binary()
-    if binary:
-        return [binary, "--background", "--factory-startup", "--python", script, "--"]
-    return [sys.executable, script]
-
-
-def _blender_binary():
-    """The Blender executable when this runs inside one (not the bpy module)."""
-    bpy = sys.modules.get("bpy")
-    path = getattr(getattr(bpy, "app", None), "binary_path", "") if bpy else ""
-    if path and Path(path).resolve() == Path(sys.executable).resolve():
-        return path
-    return ""
-
-
-def run_workers(tasks, job, args):
-    """Yield each task's summary as its worker finishes it (order of completion)."""
-    shares = [tasks[k::args.jobs] for k in range(args.jobs)]
-    workers = [Worker(share, job, args) for share in shares if share]
-    try:
-        while workers:
-            for worker in list(workers):
-                yield from worker.poll()
-                if worker.finished:
-                    workers.remove(worker)
-            time.sleep(POLL_S)
-    finally:
-        for worker in workers:
-            worker.kill()
-
-
-class Worker:
-    """One worker process over a fixed list of tasks, restarted after a crash or
-    a timeout with the tasks that remain."""
-
-    def __init__(self, tasks, job, args):
-        self.remaining = list(tasks)
-        self.job, self.args = job, args
-        self.process = None
-        self.finished = False
-        self.task_started = None
-        self._start()
-
-    def _start(self):
-        if not self.remaining:
-            self.finished = True
-            return
-        handle, plan = tempfile.mkstemp(prefix=".batch-worker-", suffix=".json",
-                                        dir=self.args.out)
-        with os.fdopen(handle, "w") as stream:
-            json.dump({"job": self.job, "tasks": self.remaining,
-                       "in_place": self.args.overwrite_inputs}, stream)
-        self.plan = Path(plan)
-        self.log = tempfile.TemporaryFile()
-        self.process = subprocess.Popen(worker_command() + ["--worker", plan],
-                                        stdout=self.log, stderr=subprocess.STDOUT)
-        self.task_started = time.perf_counter()
-
-    def poll(self):
-        """Summaries that appeared since the last poll."""
-        code = self.process.poll()        # first: a worker that exited has written all it will
-        done = self._collect()
-        timed_out = (code is None and self.remaining
-                     and time.perf_counter() - self.task_started > self.args.timeout)
-        if code is None and not timed_out:
-            return done
-        if timed_out:
-            self.kill()
-        if self.remaining:
-            # The worker died (crash, kill) or stopped on the first remaining task.
-            task = self.remaining.pop(0)
-            if timed_out:
-                reason = f"timed out after {self.args.timeout:g} s"
-            elif code != 0:
-                reason = f"Blender stopped while processing it (exit code {code})"
-            else:
-                reason = "the worker ended without writing its summary"
-            reason += "" if timed_out else self._log_tail()
-            summary = _failed(task, f"{task['source']}: {reason}")
-            write_json(task["summary"], summary)
-            done.append(summary)
-        self._cleanup()
-        self._start()                     # the rest, in a new worker
-        return done
-
-    def _collect(self):
-        done = []
-        while self.remaining:
-            task = self.remaining[0]
-            summary = read_json(task["summary"])
-            if summary is None or summary.get("relative") != task["relative"] \
-                    or summary.get("run") != str(self.plan):
-                break
-            done.append(summary)
-            self.remaining.pop(0)
-            self.task_started = time.perf_counter()
-        return done
-
-    def _log_tail(self):
-        self.log.seek(0)
-        lines = self.log.read().decode("utf-8", "replace").strip().splitlines()
-        return f"; last output: {lines[-1][:300]}" if lines else ""
-
-    def kill(self):
-        if self.process is not None and self.process.poll() is None:
-            self.process.kill()
-            self.process.wait()
-
-    def _cleanup(self):
-        self.plan.unlink(missing_ok=True)
-        self.log.close()
-
-
-def worker_main(plan_path):
-    """Process the tasks of one plan; each summary is written as soon as it is done."""
-    plan = json.loads(Path(plan_path).read_text())
-    from . import batch_io
-
-    for task in plan["tasks"]:
-        source, destination = Path(task["source"]), Path(task["destination"])
-        try:
-            if plan.get("in_place") and destination.resolve() == source.resolve():
-                summary = _process_in_place(batch_io, source, plan["job"])
-            else:
-                summary = batch_io.process_file(source, destination, plan["job"])
-        except Exception as err:   # process_file never raises; this is the last guard
-            summary = _failed(task, f"{source}: {type(err).__name__}: {err}")
-        summary["relative"] = task["relative"]
-        summary["run"] = str(plan_path)
-        write_json(task["summary"], summary)
-    return EXIT_OK
-
-
-def _process_in_place(batch_io, source, job):
-    """--overwrite-inputs: write next to the input, then replace it."""
-    handle, temp = tempfile.mkstemp(prefix=".batch-", suffix=source.suffix, dir=source.parent)
-    os.close(handle)
-    os.unlink(temp)
-    summary = batch_io.process_file(source, Path(temp), dict(job, overwrite=False))
-    if summary["status"] == "ok":
-        os.replace(temp, source)
-        summary["output"] = str(source)
-    return summary
-
-
-# ================================================================ output
-def write_json(path, data):
-    """Write atomically: a temporary file in the same folder, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(data, stream, indent=2, sort_keys=True)
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
-
-
-def read_json(path):
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, ValueError):
-        return None
 
 
 class Reporter:
