@@ -5,6 +5,8 @@ Blender imports this file as ``bl_ext.<repo>.subdivision_schemes`` and calls
 register()/unregister(). The NumPy core, ``schemes/``, is a self-contained
 package with relative imports only: it never imports this file or ``bpy``, so
 ``import schemes`` from the repository root works in plain Python.
+``pipeline/`` holds the Blender layer's pure parts (no ``bpy`` either);
+``operators/`` and ``ui/`` are the Blender layers.
 
 The Blender layers are imported inside register()/unregister(), not at module
 level, so that importing this file outside Blender is harmless: pytest, run

@@ -37,18 +37,18 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="bench_cc_")
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path[:0] = [str(ROOT), str(ROOT / "tests"), str(ROOT / "tools")]
 
 import bpy  # noqa: E402
 
 import schemes  # noqa: E402
+from addon_package import load_addon  # noqa: E402
 from meshes import torus_grid  # noqa: E402
 
+load_addon()
+from subdivision_schemes.operators import mesh_io  # noqa: E402
+
 F32 = np.float32
-
-
-from operators import mesh_io  # noqa: E402  (operators/__init__.py imports no bpy)
 
 
 # ------------------------------------------------------------------ helpers

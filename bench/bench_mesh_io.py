@@ -24,15 +24,17 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="bench_mesh_io_"))
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
 import bpy  # noqa: E402
 import bmesh  # noqa: E402
 
-from schemes.mesh import PolyMesh  # noqa: E402
+from addon_package import load_addon  # noqa: E402
 
-
-from operators import mesh_io  # noqa: E402  (operators/__init__.py imports no bpy)
+load_addon()
+from subdivision_schemes.operators import mesh_io  # noqa: E402
+from subdivision_schemes.operators.mesh_io.write import check_for_blender  # noqa: E402
+from subdivision_schemes.schemes import PolyMesh  # noqa: E402
 
 
 def grid_polymesh(n):
@@ -92,7 +94,7 @@ def main():
         rows.append((f"mesh_to_polymesh, {label}", ms))
         assert back.n_faces == pm.n_faces and back.n_edges == pm.n_edges
 
-    ms, _ = best_ms(lambda: mesh_io._check_for_blender(bare, own_edges=True), args.repeat)
+    ms, _ = best_ms(lambda: check_for_blender(bare, own_edges=True), args.repeat)
     rows.append(("(in polymesh_to_mesh, own edges: the input check)", ms))
     ms, _ = best_ms(lambda: PolyMesh(back.positions, back.face_offsets, back.corner_verts,
                                      edges=back.edges, corner_edges=back.corner_edges),

@@ -22,11 +22,14 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="bench_vgroups_"))
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
 import bpy  # noqa: E402
 
-from operators import mesh_io  # noqa: E402
+from addon_package import load_addon  # noqa: E402
+
+load_addon()
+from subdivision_schemes.operators import mesh_io  # noqa: E402
 
 
 def best(fn, repeat):

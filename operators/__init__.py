@@ -1,38 +1,25 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Operators (the only layer besides ``ui/`` that touches ``bpy``).
+"""Operators and the live modifier: with ``ui/``, the only layer that touches
+``bpy``. Each module lists its Blender classes in ``classes``; they are
+registered here in that order and unregistered in reverse."""
 
-The operator modules are imported in ``register()``, not here, so that
-``operators.mesh_io`` can also be imported on its own from the repository
-root (tests, bench scripts), where ``..schemes`` does not exist.
-"""
+import bpy
 
+from . import (adaptive, compare, curve_subdivide, edit_subdivide, live_modifier,
+               object_subdivide, report)
 
-def _classes():
-    from .object_subdivide import OBJECT_OT_subdivision_schemes_subdivide
-    from .curve_subdivide import OBJECT_OT_subdivision_schemes_subdivide_curve
-    from .edit_subdivide import MESH_OT_subdivision_schemes_subdivide_selected
-    from .compare import OBJECT_OT_subdivision_schemes_compare
-    from .report import OBJECT_OT_subdivision_schemes_write_report
-    from .adaptive import OBJECT_OT_subdivision_schemes_adaptive
-    return (OBJECT_OT_subdivision_schemes_subdivide,
-            OBJECT_OT_subdivision_schemes_subdivide_curve,
-            MESH_OT_subdivision_schemes_subdivide_selected,
-            OBJECT_OT_subdivision_schemes_compare,
-            OBJECT_OT_subdivision_schemes_write_report,
-            OBJECT_OT_subdivision_schemes_adaptive)
+MODULES = (object_subdivide, curve_subdivide, edit_subdivide, compare, report, adaptive,
+           live_modifier)
+classes = tuple(cls for module in MODULES for cls in module.classes)
 
 
 def register() -> None:
-    import bpy
-    from . import live_modifier
-    for cls in _classes():
+    for cls in classes:
         bpy.utils.register_class(cls)
     live_modifier.register()
 
 
 def unregister() -> None:
-    import bpy
-    from . import live_modifier
     live_modifier.unregister()
-    for cls in reversed(_classes()):
+    for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

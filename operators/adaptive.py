@@ -2,7 +2,7 @@
 """Object > Adaptive Subdivide (Subdivision Schemes): refine where needed, crack-free.
 
 Each selected mesh object's mesh is tessellated on the scheme's limit surface
-by ``schemes.adaptive`` at a level per patch chosen from the flatness and/or
+by ``schemes.adaptive_subdivide`` at a level per patch chosen from the flatness and/or
 the scene's active camera (continuous level of detail: a patch's projected
 size in pixels over the pixel tolerance). UV maps (linear inside each patch,
 seams kept), vertex groups and other attributes ride along. New meshes are
@@ -11,11 +11,13 @@ written first; the objects switch to them only after every mesh succeeded.
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty
 
 from .. import schemes
-from ..schemes.adaptive import MAX_LEVEL, adaptive_subdivide
-from .mesh_io import adopt_meshes, mesh_to_polymesh, polymesh_to_mesh
+from . import core
+from .common import MAX_LEVELS, levels_property, use_creases_property
+from .mesh_io import (adopt_meshes, copy_materials, mesh_to_polymesh, polymesh_to_mesh,
+                      removed_on_error)
 
 ADAPTIVE_SCHEME_ITEMS = (
     ("catmull_clark", "Catmull-Clark", "Catmull-Clark limit surface (quad patches)"),
@@ -65,8 +67,8 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
 
     scheme: EnumProperty(name="Scheme", items=ADAPTIVE_SCHEME_ITEMS, default="catmull_clark",
                          description="Subdivision scheme whose limit surface is tessellated")
-    max_level: IntProperty(name="Max Level", default=4, min=0, max=MAX_LEVEL, soft_max=6,
-                           description="Finest level anywhere")
+    max_level: levels_property("Finest level anywhere", name="Max Level", default=4, min=0,
+                               max=core.ADAPTIVE_MAX_LEVEL, soft_max=MAX_LEVELS)
     use_camera: BoolProperty(name="Use Camera", default=True,
                              description="Refine by the projected size in the scene's "
                                          "active camera (continuous level of detail)")
@@ -81,8 +83,7 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
                             description="Largest distance of the surface from a face")
     balance: BoolProperty(name="Balance", default=True,
                           description="Neighbouring patches differ by at most one level")
-    use_creases: BoolProperty(name="Use Creases", default=True,
-                              description="Use the mesh's edge and vertex creases")
+    use_creases: use_creases_property()
 
     @classmethod
     def poll(cls, context):
@@ -98,29 +99,25 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
         depsgraph = context.evaluated_depsgraph_get()
         new_meshes = {}      # (object, old mesh): shared meshes are seen per object
         try:
-            for obj in objects:
-                pm = mesh_to_polymesh(obj.data, vertex_groups=obj)
-                camera = camera_of(scene, obj, depsgraph=depsgraph) if self.use_camera else None
-                result = adaptive_subdivide(
-                    pm, self.scheme, max_level=self.max_level, camera=camera,
-                    pixel_tolerance=self.pixel_tolerance,
-                    flatness=self.flatness if self.use_flatness else None,
-                    balance=self.balance, use_creases=self.use_creases)
-                result.face_attributes.pop("adaptive_level", None)
-                new = bpy.data.meshes.new(obj.data.name)
-                new_meshes[obj.name] = (obj, new)
-                polymesh_to_mesh(result, new, vertex_groups=True)
-                for material in obj.data.materials:
-                    new.materials.append(material)
+            with removed_on_error([]) as made:
+                for obj in objects:
+                    pm = mesh_to_polymesh(obj.data, vertex_groups=obj)
+                    camera = (camera_of(scene, obj, depsgraph=depsgraph) if self.use_camera
+                              else None)
+                    result = schemes.adaptive_subdivide(
+                        pm, self.scheme, max_level=self.max_level, camera=camera,
+                        pixel_tolerance=self.pixel_tolerance,
+                        flatness=self.flatness if self.use_flatness else None,
+                        balance=self.balance, use_creases=self.use_creases)
+                    result.face_attributes.pop("adaptive_level", None)
+                    new = bpy.data.meshes.new(obj.data.name)
+                    made.append(new)
+                    new_meshes[obj.name] = (obj, new)
+                    polymesh_to_mesh(result, new, vertex_groups=True)
+                    copy_materials(obj.data, new)
         except schemes.SubdivisionError as err:
-            for _obj, new in new_meshes.values():
-                bpy.data.meshes.remove(new)
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
-        except BaseException:
-            for _obj, new in new_meshes.values():
-                bpy.data.meshes.remove(new)
-            raise
         faces = adopt_meshes(list(new_meshes.values()))
         self.report({'INFO'}, f"Adaptive {self.scheme}: {len(new_meshes)} object(s), "
                               f"{faces:,} faces")
@@ -141,3 +138,6 @@ class OBJECT_OT_subdivision_schemes_adaptive(bpy.types.Operator):
         row.prop(self, "flatness")
         layout.prop(self, "balance")
         layout.prop(self, "use_creases")
+
+
+classes = (OBJECT_OT_subdivision_schemes_adaptive,)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Process ONE asset file for the batch CLI (``operators/batch.py``).
+"""Process ONE asset file for the batch command line (``pipeline/batch_cli.py``).
 
 ``process_file(src, dst, job)`` resets Blender to an empty factory scene,
 imports ``src`` with Blender's own importer, subdivides every mesh object
@@ -28,7 +28,7 @@ Choices (each also stated in a summary warning where it applies):
   UV seam and sharp edge, so a flat-shaded cube imports as twelve loose
   triangles, and subdivision would open every seam. For those formats faces
   are glued back along edges whose two end points have bit-identical
-  positions (``stitch_map``, then ``bmesh.ops.weld_verts``); UVs stay per
+  positions (``pipeline/stitch.py``, then ``bmesh.ops.weld_verts``); UVs stay per
   corner, so seams remain UV seams. Points that merely coincide are not
   merged (no bow-tie vertex is made). STL's importer already merges equal
   positions itself, so an STL of shells that touch at a point (Suzanne) is
@@ -58,13 +58,9 @@ be caught in-process; the caller's worker pool has to treat a dead worker as
 a failed file.
 """
 
-import fnmatch
 import json
-import math
-import os
 import secrets
 import time
-import traceback
 from pathlib import Path
 
 import numpy as np
@@ -73,37 +69,29 @@ import bpy
 import bmesh   # after bpy: the bmesh module exists only once bpy is loaded
 
 from .. import schemes
-from .mesh_io import adopt_meshes, mesh_to_polymesh, polymesh_to_mesh
+from ..pipeline.batch_job import (INPUT_FORMATS, OUTPUT_FORMATS, WELDED_FORMATS, BatchError,
+                                  checked_job, error_location, file_format, new_summary,
+                                  resolve_settings)
+from ..pipeline.files import place, rewrite_obj_mtllib, same_file
+from ..pipeline.jsonable import jsonable
+from ..pipeline.stitch import stitch_map
+from .common import operator_error
+from .compare import compare_with_catmull_clark
+from .mesh_io import (adopt_meshes, copy_materials, discard_meshes, mesh_to_polymesh,
+                      polymesh_to_mesh)
 
 __all__ = ["INPUT_FORMATS", "OUTPUT_FORMATS", "process_file", "reset_blender",
-           "import_asset", "export_asset", "resolve_settings", "file_format",
-           "stitch_map"]
-
-INPUT_FORMATS = ("blend", "obj", "ply", "stl", "glb", "gltf")
-OUTPUT_FORMATS = INPUT_FORMATS
-
-WELDED_FORMATS = ("ply", "stl", "glb", "gltf")
-
-# Keys of a job (or an override) that are not core options.
-_SETTING_KEYS = ("scheme", "levels", "skip")
-
-
-class BatchError(Exception):
-    """A file-level problem (import, export, paths, job); its text is the
-    summary's ``error``."""
+           "import_asset", "export_asset", "resolve_settings", "file_format"]
 
 
 # ================================================================ the API
 def process_file(src, dst, job) -> dict:
     """Subdivide every mesh object of one asset file and write the result to dst.
 
-    ``src``, ``dst``: paths (dst's suffix is the output format). ``job``: dict
-    with ``scheme`` (str), ``levels`` (int), ``options`` (core options:
-    boundary, limit, use_creases, uv_smooth, scheme options such as tension),
-    ``overrides`` (list of (fnmatch pattern, dict) applied in order to objects
-    whose name matches; keys: scheme, levels, any option, or ``{"skip":
-    True}``), ``compare`` (bool: add ``compare_with_catmull_clark(...).as_dict()``
-    per object) and ``overwrite`` (bool; False refuses when dst exists).
+    ``src``, ``dst``: paths (dst's suffix is the output format). ``job``: the
+    dict of ``pipeline/batch_job.py``; ``compare`` adds
+    ``compare_with_catmull_clark(...).as_dict()`` per object, ``overwrite``
+    False refuses when dst exists.
 
     Returns ``{"input", "output", "format", "status": "ok" | "failed", "error",
     "warnings", "seconds", "objects": [{"name", "scheme", "levels",
@@ -113,30 +101,20 @@ def process_file(src, dst, job) -> dict:
     object succeeded; leaves no temporary file behind.
     """
     start = time.perf_counter()
-    summary = {"input": str(src), "output": None, "format": None, "status": "failed",
-               "error": None, "warnings": [], "seconds": 0.0, "objects": []}
+    summary = new_summary(src)
     try:
         src, dst = Path(src), Path(dst)
         summary["format"] = file_format(dst, OUTPUT_FORMATS, "output")
-        _process(src, dst, _checked_job(job), summary)
+        _process(src, dst, checked_job(job), summary)
         summary["status"] = "ok"
         summary["output"] = str(dst)
     except BatchError as err:
         summary["error"] = str(err)
     except Exception as err:   # never let one file stop the run
         summary["error"] = (f"unexpected {type(err).__name__}: {err} "
-                            f"({_where(err)})")
+                            f"({error_location(err)})")
     summary["seconds"] = round(time.perf_counter() - start, 6)
-    return _jsonable(summary)
-
-
-def file_format(path, formats=INPUT_FORMATS, what="input"):
-    """The format name of ``path`` from its extension, or BatchError."""
-    fmt = Path(path).suffix.lower().lstrip(".")
-    if fmt not in formats:
-        raise BatchError(f"{path}: unsupported {what} format {Path(path).suffix or '(none)'!r}; "
-                         f"expected one of {', '.join('.' + f for f in formats)}")
-    return fmt
+    return jsonable(summary)
 
 
 def reset_blender():
@@ -157,7 +135,7 @@ def _process(src, dst, job, summary):
         raise BatchError(f"{src}: not a file")
     if src.stat().st_size == 0:
         raise BatchError(f"{src}: empty file (0 bytes)")
-    if _same_file(src, dst):
+    if same_file(src, dst):
         raise BatchError(f"{dst}: the output is the input file; refusing to overwrite it")
     if dst.exists() and not job["overwrite"]:
         raise BatchError(f"{dst}: exists (overwrite is off)")
@@ -225,7 +203,7 @@ def import_asset(src, fmt, warnings=None):
     try:
         result = run()
     except Exception as err:   # RuntimeError carries the importer's ERROR reports
-        raise BatchError(f"{src}: import failed ({name}): {_op_message(err)}") from None
+        raise BatchError(f"{src}: import failed ({name}): {operator_error(err)}") from None
     finally:
         _no_autoexec()
     if 'FINISHED' not in result:
@@ -279,68 +257,7 @@ def _mesh_arrays(mesh):
     return positions.reshape(nv, 3), corner_verts.astype(np.int64), offsets
 
 
-def stitch_map(positions, corner_verts, face_offsets):
-    """(k, 2) pairs (vertex, the vertex it merges into) that glue faces along
-    edges whose two end points have identical positions.
-
-    Two half-edges a->b and b'->a' (the opposite direction, as consistently
-    oriented neighbours have) with pos(a) == pos(a') and pos(b) == pos(b')
-    are glued when that pair of positions bounds exactly these two
-    half-edges; their end vertices are then merged. Vertices that merely
-    coincide (two shells touching at a point, as in Suzanne) are left
-    apart, so a stitch never makes a bow-tie vertex. Vectorised: labels
-    propagate to the smallest index of each group (a few passes)."""
-    nv, nc = len(positions), len(corner_verts)
-    if nv == 0 or nc == 0:
-        return np.empty((0, 2), np.int64)
-    _, pid = np.unique(np.ascontiguousarray(positions), axis=0, return_inverse=True)
-    pid = pid.reshape(-1).astype(np.int64)
-    nxt = np.arange(nc) + 1
-    last = face_offsets[1:] - 1
-    nxt[last] = face_offsets[:-1]
-    a, b = corner_verts, corner_verts[nxt]
-    pa, pb = pid[a], pid[b]
-    n = np.int64(pid.max() + 1)
-    fwd = pa * n + pb
-    rev = pb * n + pa
-    keys, counts = np.unique(fwd, return_counts=True)
-    single = keys[counts == 1]
-    ok = np.isin(fwd, single) & np.isin(rev, single) & (pa != pb)
-    h = np.flatnonzero(ok)
-    order = np.argsort(fwd[h], kind="stable")
-    g = h[order][np.searchsorted(fwd[h][order], rev[h])]
-    u = np.concatenate([a[h], b[h]])
-    v = np.concatenate([b[g], a[g]])
-    keep = u != v
-    u, v = u[keep], v[keep]
-    if not len(u):
-        return np.empty((0, 2), np.int64)
-    label = np.arange(nv, dtype=np.int64)
-    while True:
-        low = np.minimum(label[u], label[v])
-        before = label.copy()
-        np.minimum.at(label, u, low)
-        np.minimum.at(label, v, low)
-        label = label[label]
-        if np.array_equal(label, before):
-            break
-    moved = np.flatnonzero(label != np.arange(nv))
-    return np.stack([moved, label[moved]], axis=1)
-
-
 # ================================================================ subdivide
-def resolve_settings(job, name):
-    """(scheme, levels, options, skip) for object ``name``: the job's, then
-    every override whose pattern matches, in order."""
-    settings = {"scheme": job["scheme"], "levels": job["levels"], "skip": False,
-                **job["options"]}
-    for pattern, override in job["overrides"]:
-        if fnmatch.fnmatchcase(name, pattern):
-            settings.update(override)
-    options = {k: v for k, v in settings.items() if k not in _SETTING_KEYS}
-    return settings["scheme"], settings["levels"], options, bool(settings["skip"])
-
-
 def _subdivide_objects(meshes, job, entries):
     """Subdivide each object into a new mesh (not yet assigned). Returns
     [(obj, new mesh)]; per-object problems go into the entries."""
@@ -398,8 +315,7 @@ def _subdivide_objects(meshes, job, entries):
             new = bpy.data.meshes.new(mesh.name)
             try:
                 polymesh_to_mesh(result, new, vertex_groups=True)
-                for material in mesh.materials:
-                    new.materials.append(material)
+                copy_materials(mesh, new)
                 _copy_custom_properties(mesh, new)
             except BaseException:
                 bpy.data.meshes.remove(new)
@@ -408,7 +324,7 @@ def _subdivide_objects(meshes, job, entries):
             entry["error"] = str(err)
             continue
         except Exception as err:
-            entry["error"] = f"{type(err).__name__}: {err} ({_where(err)})"
+            entry["error"] = f"{type(err).__name__}: {err} ({error_location(err)})"
             continue
         finally:
             entry["seconds"] = round(time.perf_counter() - began, 6)
@@ -422,14 +338,12 @@ def _subdivide_objects(meshes, job, entries):
         if job["compare"]:
             entry["comparison"] = _compare(cage, scheme, levels, options, notes)
     if any(e["error"] for e in entries):
-        for new, _first, _counts in results.values():
-            bpy.data.meshes.remove(new)
+        discard_meshes(new for new, _first, _counts in results.values())
         return []
     return swaps
 
 
 def _compare(cage, scheme, levels, options, notes):
-    from .compare import compare_with_catmull_clark
     try:
         return compare_with_catmull_clark(cage, scheme, levels, **options).as_dict()
     except Exception as err:
@@ -465,10 +379,10 @@ def export_asset(dst, fmt, *, overwrite=False, warnings=None):
         final = tmp
         companions = []
         if fmt == "obj":
-            final, companions = _fix_obj(tmp, dst, leftovers[-1])
+            final, companions = rewrite_obj_mtllib(tmp, dst, leftovers[-1])
         for path, target in companions:        # .mtl first, the main file last
-            _place(path, target, overwrite)
-        _place(final, dst, overwrite)
+            place(path, target, overwrite)
+        place(final, dst, overwrite)
     finally:
         for path in leftovers:
             try:
@@ -509,7 +423,7 @@ def _export(tmp, fmt):
     except BatchError:
         raise
     except Exception as err:
-        raise BatchError(f"export failed ({name}): {_op_message(err)}") from None
+        raise BatchError(f"export failed ({name}): {operator_error(err)}") from None
     if 'FINISHED' not in result:
         raise BatchError(f"export failed ({name} returned {sorted(result)})")
 
@@ -536,75 +450,7 @@ def _gltf_export(path, fmt):
             prefs.allow_embedded_format = old
 
 
-def _fix_obj(tmp, dst, fixed):
-    """The OBJ exporter names its .mtl after the file it writes and points
-    ``mtllib`` at it. Rewrite that one line for dst's name (streamed copy)."""
-    mtl_tmp = tmp.with_suffix(".mtl")
-    if not mtl_tmp.is_file():
-        return tmp, []
-    wanted = f"mtllib {dst.stem}.mtl\n".encode()
-    old = f"mtllib {mtl_tmp.name}".encode()
-    with open(tmp, "rb") as source, open(fixed, "wb") as out:
-        for _ in range(64):      # the header: a few comment lines, then mtllib
-            line = source.readline()
-            if not line:
-                break
-            if line.rstrip(b"\r\n") == old:
-                out.write(wanted)
-                break
-            out.write(line)
-        else:
-            raise BatchError(f"{dst}: the OBJ exporter wrote no mtllib line for its .mtl")
-        while True:
-            block = source.read(1 << 20)
-            if not block:
-                break
-            out.write(block)
-    return fixed, [(mtl_tmp, dst.with_suffix(".mtl"))]
-
-
-def _place(path, target, overwrite):
-    if overwrite:
-        os.replace(path, target)
-        return
-    try:
-        os.link(path, target)       # atomic and refuses an existing target
-    except FileExistsError:
-        raise BatchError(f"{target}: exists (overwrite is off)") from None
-    except OSError:
-        if target.exists():
-            raise BatchError(f"{target}: exists (overwrite is off)") from None
-        os.replace(path, target)   # the filesystem has no hard links
-        return
-    path.unlink()
-
-
 # ================================================================ helpers
-def _checked_job(job):
-    if not isinstance(job, dict):
-        raise BatchError(f"job must be a dict, got {type(job).__name__}")
-    unknown = set(job) - {"scheme", "levels", "options", "overrides", "compare", "overwrite"}
-    if unknown:
-        raise BatchError(f"job has unknown keys: {', '.join(sorted(map(str, unknown)))}")
-    if not isinstance(job.get("scheme"), str):
-        raise BatchError(f"job needs a scheme name (str), got {job.get('scheme')!r}")
-    options = job.get("options") or {}
-    if not isinstance(options, dict) or any(k in options for k in _SETTING_KEYS):
-        raise BatchError(f"job options must be a dict of core options, got {options!r}")
-    overrides = []
-    for item in job.get("overrides") or ():
-        try:
-            pattern, override = item
-        except (TypeError, ValueError):
-            raise BatchError(f"an override must be (pattern, dict), got {item!r}") from None
-        if not isinstance(pattern, str) or not isinstance(override, dict):
-            raise BatchError(f"an override must be (pattern, dict), got {item!r}")
-        overrides.append((pattern, dict(override)))
-    return {"scheme": job["scheme"], "levels": job.get("levels", 1), "options": dict(options),
-            "overrides": overrides, "compare": bool(job.get("compare", False)),
-            "overwrite": bool(job.get("overwrite", False))}
-
-
 def _no_autoexec():
     try:
         bpy.context.preferences.filepaths.use_scripts_auto_execute = False
@@ -618,43 +464,3 @@ def _leave_edit_mode():
             bpy.ops.object.mode_set(mode='OBJECT')
     except Exception:
         pass
-
-
-def _same_file(a, b):
-    try:
-        if b.exists():
-            return os.path.samefile(a, b)
-        return a.resolve() == b.resolve()
-    except OSError:
-        return False
-
-
-def _op_message(err):
-    """The text of an operator's RuntimeError without Blender's 'Error: '."""
-    lines = [line.strip() for line in str(err).strip().splitlines() if line.strip()]
-    lines = [line[len("Error: "):] if line.startswith("Error: ") else line for line in lines]
-    return "; ".join(lines) or type(err).__name__
-
-
-def _where(err):
-    frames = traceback.extract_tb(err.__traceback__)
-    if not frames:
-        return "no traceback"
-    last = frames[-1]
-    return f"{Path(last.filename).name}:{last.lineno} in {last.name}"
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return value
-    if isinstance(value, int):
-        return int(value)
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    return repr(value)

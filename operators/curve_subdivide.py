@@ -24,7 +24,7 @@ too short to refine (1 point, or cyclic with 2) is copied as it is.  Curves
 with shape keys are refused.
 
 Mesh objects must be wire meshes: edges only, no faces, no vertex with more
-than 2 edges.  The edges are split into chains (``schemes.curves.edge_chains``:
+than 2 edges.  The edges are split into chains (``edge_chains`` of the core:
 open chains and closed loops), each chain is refined, and the new mesh holds
 the refined chains (open chains first, then loops) followed by the loose
 vertices, joined by edges.  Only positions are carried (no other
@@ -33,30 +33,23 @@ attributes, vertex groups or shape keys); materials are kept.
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty, FloatProperty, IntProperty
+from bpy.props import EnumProperty, FloatProperty
 
 from .. import schemes
-from ..schemes import curves as curve_core
+from ..pipeline.labels import curve_scheme_label
+from . import core
+from .common import levels_property
+from .mesh_io import copy_materials
 
 F32 = np.float32
 I32 = np.int32
 
-_LABELS = {
-    "linear": "Linear",
-    "chaikin": "Chaikin",
-    "cubic_bspline": "Cubic B-Spline",
-    "four_point": "4-Point",
-}
 _DESCRIPTIONS = {
     "linear": "Insert edge midpoints (kernel [1, 2, 1]/2)",
     "chaikin": "Corner cutting; converges to the quadratic B-spline (kernel [1, 3, 3, 1]/4)",
     "cubic_bspline": "Converges to the cubic B-spline (kernel [1, 4, 6, 4, 1]/8)",
     "four_point": "Interpolating 4-point scheme (Dyn-Levin-Gregory), keeps the points",
 }
-
-
-def curve_scheme_label(name: str) -> str:
-    return _LABELS.get(name, name.replace("_", " ").title())
 
 
 # Built once at import time: Blender keeps references to static enum strings.
@@ -90,7 +83,7 @@ def _refinable(n, closed):
 
 def _check_budget(counts, what):
     total = sum(counts)
-    budget = curve_core.get_point_budget()
+    budget = core.get_point_budget()
     if total > budget:
         raise schemes.BudgetError(f"{what} would get {total:,} points, over the point "
                                   f"budget of {budget:,}; lower the levels")
@@ -112,7 +105,7 @@ def subdivided_curve(curve, settings):
                                     f"Subdivide Curve cannot carry; remove them first")
     splines = [(spline, spline_columns(spline), bool(spline.use_cyclic_u))
                for spline in curve.splines]
-    _check_budget([curve_core.curve_point_count(len(c), settings["levels"], closed=closed,
+    _check_budget([core.curve_point_count(len(c), settings["levels"], closed=closed,
                                                 scheme=settings["scheme"])
                    if _refinable(len(c), closed) else len(c)
                    for _, c, closed in splines], f"curve '{curve.name}'")
@@ -167,11 +160,11 @@ def subdivided_wire_mesh(mesh, settings):
     edges = np.empty(ne * 2, I32)
     mesh.edges.foreach_get("vertices", edges)
     try:
-        chains, loose = curve_core.edge_chains(edges.reshape(ne, 2), nv)
+        chains, loose = core.edge_chains(edges.reshape(ne, 2), nv)
     except schemes.SubdivisionError as err:
         raise type(err)(f"mesh '{mesh.name}': {err}") from err
     levels, scheme = settings["levels"], settings["scheme"]
-    _check_budget([curve_core.curve_point_count(len(c), levels, closed=closed, scheme=scheme)
+    _check_budget([core.curve_point_count(len(c), levels, closed=closed, scheme=scheme)
                    for c, closed in chains] + [len(loose)], f"mesh '{mesh.name}'")
 
     blocks, edge_blocks, offset = [], [], 0
@@ -197,8 +190,7 @@ def subdivided_wire_mesh(mesh, settings):
         new.vertices.foreach_set("co", np.ascontiguousarray(new_positions, F32).ravel())
         new.edges.foreach_set("vertices", np.ascontiguousarray(new_edges, I32).ravel())
         new.update()
-        for material in mesh.materials:
-            new.materials.append(material)
+        copy_materials(mesh, new)
     except BaseException:
         bpy.data.meshes.remove(new)
         raise
@@ -223,13 +215,7 @@ class OBJECT_OT_subdivision_schemes_subdivide_curve(bpy.types.Operator):
         items=CURVE_SCHEME_ITEMS,
         default="cubic_bspline",
     )
-    levels: IntProperty(
-        name="Levels",
-        description="Number of subdivision steps (each doubles the points)",
-        default=1,
-        min=1,
-        max=6,
-    )
+    levels: levels_property("Number of subdivision steps (each doubles the points)")
     tension: FloatProperty(
         name="Tension",
         description="Tension w of the 4-point scheme (1/16 reproduces cubics; "
@@ -293,3 +279,6 @@ class OBJECT_OT_subdivision_schemes_subdivide_curve(bpy.types.Operator):
     def _discard(new_data):
         for old, new in new_data.values():
             _collection(new).remove(new)
+
+
+classes = (OBJECT_OT_subdivision_schemes_subdivide_curve,)

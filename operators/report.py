@@ -1,9 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The visual comparison report: pictures and tables of every scheme against
-Catmull-Clark, headless or from Object > Write Subdivision Report.
+Catmull-Clark, headless or from Object > Write Subdivision Report. This
+module compares and renders; ``pipeline/`` composes the pictures
+(``picture.py``, ``font.py``, ``png.py``) and writes the pages
+(``report_page.py``).
 
-    >>> from operators.report import write_report          # repository root
-    >>> report = write_report(cage, "out/report", schemes=["loop", "butterfly"])
+    >>> from subdivision_schemes.operators.report import write_report
+    >>> report = write_report(cage, "out/report", scheme_names=["loop", "butterfly"])
     >>> report.files          # index.html, report.md, report.json, compare_<scheme>.png
 
 What it writes, into ``out_dir``:
@@ -39,26 +42,28 @@ tone-mapped. The cage and Catmull-Clark panels are rendered once and shared
 by every scheme.
 """
 
-import html
-import json
 import math
 import os
 import shutil
 import tempfile
 import time
-import zlib
-import struct
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
+from mathutils import Vector
 
 from .. import schemes
-from .compare import compare_with_catmull_clark, heat_colors, heat_material, write_distance
-from .object_subdivide import scheme_label
+from ..pipeline.colours import heat_ramp, positive
+from ..pipeline.picture import compose, picture_shape
+from ..pipeline.png import write_png
+from ..pipeline.report_page import Report, fmt, write_json, write_pages
+from . import compat
+from .common import levels_property, scheme_label, use_creases_property
+from .compare import compare_with_catmull_clark, heat_material, write_distance
+from .mesh_io import mesh_to_polymesh
 
 __all__ = ["write_report", "Report", "picture_shape", "fmt", "ENGINES",
            "OBJECT_OT_subdivision_schemes_write_report"]
@@ -68,50 +73,6 @@ DISTANCE_ATTRIBUTE = "cc_distance"
 _GREY = (0.62, 0.62, 0.62, 1.0)
 _WIRE = (0.02, 0.02, 0.025, 1.0)
 _VIEW = (0.55, -1.0, 0.35)          # from the front right, a little above (Blender's -Y front)
-
-
-# ================================================================== layout
-def _font_scale(size):
-    return max(1, round(size / 160))
-
-
-def _strip_heights(size):
-    s = _font_scale(size)
-    return 11 * s, 20 * s              # title strip, legend strip
-
-
-def picture_shape(size):
-    """(height, width) of a report picture for panels of ``size`` x ``size``:
-    three panels side by side, a title strip above and a legend strip below."""
-    top, bottom = _strip_heights(size)
-    return size + top + bottom, 3 * size
-
-
-def fmt(value, percent=False):
-    """How the report writes a number (the tests format with it too);
-    ``percent``: a relative change, as "+1.23%"."""
-    if value is None:
-        return "\u2013"
-    if isinstance(value, (bool, np.bool_)):
-        return "yes" if value else "no"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    value = float(value)
-    if math.isnan(value):
-        return "nan"
-    return f"{value:+.2%}" if percent else f"{value:.4g}"
-
-
-# ================================================================== results
-@dataclass
-class Report:
-    """What ``write_report`` wrote and measured."""
-    out_dir: Path
-    files: list = field(default_factory=list)           # Paths, in out_dir
-    pictures: dict = field(default_factory=dict)        # scheme -> Path of its PNG
-    comparisons: dict = field(default_factory=dict)     # scheme -> Comparison
-    errors: dict = field(default_factory=dict)          # scheme -> message (refused)
-    times: dict = field(default_factory=dict)           # seconds, see write_report
 
 
 # ================================================================== main entry
@@ -186,8 +147,8 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES",
             for name, comparison in report.comparisons.items():
                 t0 = time.perf_counter()
                 heat_panel, ramp = stage.render_heat(comparison, maxima[name])
-                picture = _compose(cage_panel, heat_panel, cc_panel, ramp, maxima[name],
-                                   size, name, levels, cage, comparison)
+                picture = compose(cage_panel, heat_panel, cc_panel, ramp, maxima[name],
+                                  size, name, levels, cage, comparison)
                 path = staging / f"compare_{name}.png"
                 write_png(path, picture)
                 report.pictures[name] = out_dir / path.name
@@ -204,17 +165,10 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES",
                                                "faces": cage.n_faces},
                     "options": {k: v for k, v in compare_options.items()}}
         title = title or f"Subdivision schemes against Catmull-Clark, level {levels}"
-        (staging / "index.html").write_text(_html(report, settings, title, maxima),
-                                            encoding="utf-8")
-        (staging / "report.md").write_text(_markdown(report, settings, title, maxima),
-                                           encoding="utf-8")
+        write_pages(staging, report, settings, title, maxima)
         report.times["page"] = time.perf_counter() - t0
         report.times["total"] = time.perf_counter() - start
-        payload = {"title": title, "settings": settings,
-                   "pictures": {n: p.name for n, p in report.pictures.items()},
-                   "errors": report.errors, "times": report.times,
-                   "comparisons": {n: c.as_dict() for n, c in report.comparisons.items()}}
-        (staging / "report.json").write_text(to_json(payload), encoding="utf-8")
+        write_json(staging, report, settings, title)
         step()
         for path in sorted(staging.iterdir()):
             if path.suffix in (".png", ".html", ".md", ".json") and path.is_file():
@@ -224,23 +178,6 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES",
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return report
-
-
-def to_json(payload):
-    """JSON text of ``payload``; NumPy scalars and arrays become numbers and lists."""
-    return json.dumps(payload, indent=1, default=_json_default, allow_nan=True)
-
-
-def _json_default(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, (set, frozenset)):
-        return sorted(value)
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 # ================================================================== rendering
@@ -313,9 +250,7 @@ class _ReportScene:
 
         world = self._keep(data.worlds, data.worlds.new(".Subdivision Report"))
         world.color = (0.3, 0.3, 0.3)
-        if world.node_tree is None:                        # 4.x; always a tree in 5.0+
-            world.use_nodes = True
-        background = world.node_tree.nodes.get("Background")
+        background = compat.node_tree(world).nodes.get("Background")
         if background is not None:
             background.inputs["Color"].default_value = (0.22, 0.22, 0.24, 1.0)
             background.inputs["Strength"].default_value = 1.0
@@ -391,9 +326,7 @@ class _ReportScene:
     def _material(self, name, colour):
         material = self._keep(bpy.data.materials, bpy.data.materials.new(name))
         material.diffuse_color = colour                   # Workbench
-        if material.node_tree is None:                    # Cycles; always a tree in 5.0+
-            material.use_nodes = True
-        principled = material.node_tree.nodes.get("Principled BSDF")
+        principled = compat.node_tree(material).nodes.get("Principled BSDF")
         if principled is not None:
             principled.inputs["Base Color"].default_value = colour
             principled.inputs["Roughness"].default_value = 0.6
@@ -434,7 +367,7 @@ class _ReportScene:
         returns the colour ramp (256 sRGB colours for 0..maximum)."""
         mesh = self._mesh(".Subdivision Report Result", comparison.result, True)
         write_distance(mesh, np.asarray(comparison.per_vertex_distance, float),
-                       name=DISTANCE_ATTRIBUTE, maximum=_positive(maximum))
+                       name=DISTANCE_ATTRIBUTE, maximum=positive(maximum))
         mesh.materials.append(self.heat)
         if self.result_object is None:
             self.result_object = self._object(".Subdivision Report Result", mesh)
@@ -443,13 +376,7 @@ class _ReportScene:
             self.result_object.data = mesh
             bpy.data.meshes.remove(old)
             self.created = [(c, b) for c, b in self.created if b is not old]
-        return self._render(self.result_object, attribute=True), self._ramp(maximum)
-
-    @staticmethod
-    def _ramp(maximum, n=256):
-        """The colours write_distance gives to 0..maximum, as sRGB floats (n, 3)."""
-        linear = heat_colors(np.linspace(0.0, _positive(maximum), n), _positive(maximum))
-        return linear_to_srgb(linear[:, :3])
+        return self._render(self.result_object, attribute=True), heat_ramp(maximum)
 
     def _render(self, visible, attribute):
         for collection, block in self.created:
@@ -475,261 +402,17 @@ class _ReportScene:
         return rgba[..., :3] * alpha + (1.0 - alpha)           # over white
 
 
-def _positive(value):
-    return float(value) if value > 0 else 1e-12
-
-
 def _look_at(forward):
     """Quaternion (w, x, y, z) turning a camera's -Z onto ``forward``, Z up."""
-    from mathutils import Vector
     return tuple(Vector(tuple(float(c) for c in forward)).to_track_quat('-Z', 'Y'))
 
 
-def linear_to_srgb(c):
-    c = np.clip(np.asarray(c, float), 0.0, 1.0)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
-
-
-# ================================================================== picture
-def _compose(cage_panel, heat_panel, cc_panel, ramp, maximum, size, name, levels, cage,
-             comparison):
-    """The report picture: titles, the three panels, legend. Floats 0..1, (h, w, 3)."""
-    top, bottom = _strip_heights(size)
-    s = _font_scale(size)
-    height, width = picture_shape(size)
-    picture = np.ones((height, width, 3), np.float32)
-    picture[top:top + size] = np.concatenate([cage_panel, heat_panel, cc_panel], axis=1)
-    titles = ("CAGE", f"{name.replace('_', ' ')} L{levels}", f"CATMULL-CLARK L{levels}")
-    for i, title in enumerate(titles):
-        draw_text(picture, title, (3 * s, i * size + size // 2), s, align="centre",
-                  clip=(i * size, (i + 1) * size))
-    y = top + size
-    counts = (cage.n_faces, comparison.result.n_faces, comparison.reference.n_faces)
-    for i in (0, 2):
-        draw_text(picture, f"{counts[i]} FACES", (y + 8 * s, i * size + size // 2), s,
-                  align="centre", clip=(i * size, (i + 1) * size))
-    # The colour bar under the middle panel, 0 .. maximum.
-    x0, x1 = size + size // 10, 2 * size - size // 10
-    bar = ramp[np.linspace(0, len(ramp) - 1, x1 - x0).round().astype(int)]
-    picture[y + 3 * s:y + 9 * s, x0:x1] = bar[None]
-    picture[y + 3 * s:y + 9 * s, [x0 - 1, x1]] = 0.0
-    picture[[y + 3 * s - 1, y + 9 * s], x0 - 1:x1 + 1] = 0.0
-    label_y = y + 12 * s
-    draw_text(picture, "0", (label_y, x0), s, align="left")
-    draw_text(picture, f"{maximum:.3g}", (label_y, x1), s, align="right")
-    draw_text(picture, "DISTANCE", (label_y, (x0 + x1) // 2), s, align="centre")
-    return picture
-
-
-# A 3x5 bitmap font, rows top to bottom, '#' = ink.
-_GLYPHS = {
-    "A": ".#. #.# ### #.# #.#", "B": "##. #.# ##. #.# ##.", "C": ".## #.. #.. #.. .##",
-    "D": "##. #.# #.# #.# ##.", "E": "### #.. ##. #.. ###", "F": "### #.. ##. #.. #..",
-    "G": ".## #.. #.# #.# .##", "H": "#.# #.# ### #.# #.#", "I": "### .#. .#. .#. ###",
-    "J": "..# ..# ..# #.# .#.", "K": "#.# #.# ##. #.# #.#", "L": "#.. #.. #.. #.. ###",
-    "M": "#.# ### ### #.# #.#", "N": "##. #.# #.# #.# #.#", "O": ".#. #.# #.# #.# .#.",
-    "P": "##. #.# ##. #.. #..", "Q": ".#. #.# #.# ##. .##", "R": "##. #.# ##. #.# #.#",
-    "S": ".## #.. .#. ..# ##.", "T": "### .#. .#. .#. .#.", "U": "#.# #.# #.# #.# ###",
-    "V": "#.# #.# #.# #.# .#.", "W": "#.# #.# ### ### #.#", "X": "#.# #.# .#. #.# #.#",
-    "Y": "#.# #.# .#. .#. .#.", "Z": "### ..# .#. #.. ###", "0": "### #.# #.# #.# ###",
-    "1": ".#. ##. .#. .#. ###", "2": "##. ..# .#. #.. ###", "3": "##. ..# .#. ..# ##.",
-    "4": "#.# #.# ### ..# ..#", "5": "### #.. ##. ..# ##.", "6": ".## #.. ### #.# ###",
-    "7": "### ..# .#. .#. .#.", "8": "### #.# ### #.# ###", "9": "### #.# ### ..# ##.",
-    ".": "... ... ... ... .#.", "-": "... ... ### ... ...", "+": "... .#. ### .#. ...",
-    ":": "... .#. ... .#. ...", "/": "..# ..# .#. #.. #..", "(": ".#. #.. #.. #.. .#.",
-    ")": ".#. ..# ..# ..# .#.", "=": "... ### ... ### ...", "%": "#.# ..# .#. #.. #.#",
-    " ": "... ... ... ... ...",
-}
-assert all(len(g.split()) == 5 and all(len(r) == 3 for r in g.split())
-           for g in _GLYPHS.values())
-
-
-def _glyph(char):
-    rows = _GLYPHS.get(char.upper(), _GLYPHS[" "]).split()
-    return np.array([[c == "#" for c in row] for row in rows])
-
-
-def draw_text(picture, text, at, scale, *, align="left", colour=0.1, clip=None):
-    """Draw ``text`` (upper case, digits, a few signs) into ``picture`` with its
-    top at row at[0] and its left / centre / right at column at[1]."""
-    width = len(text) * 4 * scale - scale
-    row, col = at
-    col = {"left": col, "centre": col - width // 2, "right": col - width}[align]
-    lo, hi = clip if clip is not None else (0, picture.shape[1])
-    for i, char in enumerate(text):
-        mask = np.kron(_glyph(char), np.ones((scale, scale), bool))
-        x = col + i * 4 * scale
-        if x < lo or x + 3 * scale > hi or row < 0 or row + 5 * scale > picture.shape[0]:
-            continue
-        picture[row:row + 5 * scale, x:x + 3 * scale][mask] = colour
-
-
-def write_png(path, picture):
-    """Write an (h, w, 3) float 0..1 or uint8 array as an 8-bit RGB PNG."""
-    data = np.asarray(picture)
-    if data.dtype != np.uint8:
-        data = (np.clip(data, 0.0, 1.0) * 255 + 0.5).astype(np.uint8)
-    height, width = data.shape[:2]
-    raw = np.concatenate([np.zeros((height, 1), np.uint8), data.reshape(height, -1)], 1)
-
-    def chunk(kind, payload):
-        return (struct.pack(">I", len(payload)) + kind + payload
-                + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF))
-
-    Path(path).write_bytes(b"\x89PNG\r\n\x1a\n"
-                           + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
-                           + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6))
-                           + chunk(b"IEND", b""))
-
-
-# ================================================================== page
-def _label(name):
-    return scheme_label(name)
-
-
-def _summary_rows(report):
-    header = ("scheme", "vertices", "faces", "time (ms)", "time / CC", "mean", "RMS", "max",
-              "Hausdorff", "area change", "volume change")    # changes relative to the cage
-    rows = []
-    for name, c in report.comparisons.items():
-        rows.append((_label(name), fmt(c.counts["scheme"][0]), fmt(c.counts["scheme"][1]),
-                     fmt(1000 * c.times["scheme"]), fmt(_ratio(c)),
-                     fmt(c.distance["mean"]), fmt(c.distance["rms"]), fmt(c.distance["max"]),
-                     fmt(c.distance["hausdorff"]), fmt(c.area.get("scheme_change"), True),
-                     fmt((c.volume or {}).get("scheme_change"), True)))
-    for name, message in report.errors.items():
-        rows.append((_label(name), "refused: " + message) + ("",) * (len(header) - 2))
-    return header, rows
-
-
-def _mesh_label(scheme, key):
-    return {"scheme": _label(scheme), "catmull_clark": "Catmull-Clark",
-            "cage": "cage"}.get(key, key)
-
-
-def _ratio(c):
-    cc = c.times["catmull_clark"]
-    return c.times["scheme"] / cc if cc > 0 else None
-
-
-def _figure_tables(name, c):
-    """Per-scheme tables: (caption, header, rows)."""
-    tables = [
-        ("Counts", ("", "cage", _label(name), "Catmull-Clark"),
-         [("vertices",) + tuple(fmt(c.counts[k][0]) for k in ("cage", "scheme", "catmull_clark")),
-          ("faces",) + tuple(fmt(c.counts[k][1]) for k in ("cage", "scheme", "catmull_clark"))]),
-        ("Times", ("", _label(name), "Catmull-Clark", "ratio"),
-         [("subdivision (ms)", fmt(1000 * c.times["scheme"]),
-           fmt(1000 * c.times["catmull_clark"]), fmt(_ratio(c)))]),
-        ("Distance to the Catmull-Clark result", ("mean", "RMS", "max", "Hausdorff"),
-         [tuple(fmt(c.distance[k]) for k in ("mean", "rms", "max", "hausdorff"))]),
-    ]
-    keys = ("cage", "scheme", "catmull_clark", "scheme_change", "catmull_clark_change")
-    header = ("", "cage", _label(name), "Catmull-Clark", f"{_label(name)} change",
-              "Catmull-Clark change")
-    rows = [("area",) + tuple(fmt(c.area.get(k), k.endswith("_change")) for k in keys)]
-    if c.volume and c.volume.get("cage") is not None:
-        rows.append(("volume",) + tuple(fmt(c.volume.get(k), k.endswith("_change"))
-                                        for k in keys))
-    else:
-        rows.append(("volume", "open mesh") + ("",) * 4)
-    tables.append(("Area and volume (changes relative to the cage)", header, rows))
-    # smoothness: {mesh: {measure: {stat: value}}}
-    rows, stats = [], []
-    for mesh_key, measures in c.smoothness.items():
-        for measure, values in (measures or {}).items():
-            values = values if isinstance(values, dict) else {"value": values}
-            stats += [k for k in values if k not in stats]
-            rows.append((mesh_key, measure, values))
-    if rows:
-        tables.append(("Smoothness", ("", "measure") + tuple(stats),
-                       [(_mesh_label(name, m), measure) + tuple(fmt(v.get(k)) for k in stats)
-                        for m, measure, v in rows]))
-    return tables
-
-
-_CSS = """body{font:14px/1.4 system-ui,sans-serif;margin:2em;color:#222}
-table{border-collapse:collapse;margin:.5em 0 1.2em}th,td{border:1px solid #ccc;
-padding:.2em .6em;text-align:right}th:first-child,td:first-child{text-align:left}
-th{background:#f2f2f2}img{max-width:100%;image-rendering:auto}caption{text-align:left;
-font-weight:600;padding:.2em 0}section{margin-top:2.5em}.note{color:#666}"""
-
-
-def _html_table(header, rows, caption=None):
-    esc = html.escape
-    out = ["<table>"]
-    if caption:
-        out.append(f"<caption>{esc(caption)}</caption>")
-    out.append("<tr>" + "".join(f"<th>{esc(h)}</th>" for h in header) + "</tr>")
-    for row in rows:
-        out.append("<tr>" + "".join(f"<td>{esc(str(v))}</td>" for v in row) + "</tr>")
-    out.append("</table>")
-    return "\n".join(out)
-
-
-def _settings_line(settings):
-    cage = settings["cage"]
-    source = f"{settings['source']}: " if settings["source"] else ""
-    return (f"{source}cage {cage['vertices']} vertices, {cage['faces']} faces; level "
-            f"{settings['levels']}; rendered with {settings['engine'].title()} at "
-            f"{settings['size']}\u00d7{settings['size']} per panel")
-
-
-def _html(report, settings, title, maxima):
-    esc = html.escape
-    parts = [f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-             f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>{esc(title)}</h1>", f"<p class=\"note\">{esc(_settings_line(settings))}. "
-             "Each picture: the cage, the scheme's result coloured by its distance to the "
-             "Catmull-Clark result (scale under it), the Catmull-Clark result. Figures in "
-             "report.json.</p>"]
-    header, rows = _summary_rows(report)
-    parts.append(_html_table(header, rows, "Summary (distances to the Catmull-Clark result)"))
-    for name, c in report.comparisons.items():
-        picture = report.pictures[name].name
-        parts.append(f"<section id=\"{esc(name)}\"><h2>{esc(_label(name))}</h2>")
-        parts.append(f"<img src=\"{esc(picture)}\" alt=\"{esc(_label(name))}: cage, result "
-                     f"with distance heat map, Catmull-Clark\">")
-        parts.append(f"<p class=\"note\">Heat scale: blue 0 to red "
-                     f"{esc(fmt(maxima[name]))} (scene units).</p>")
-        for caption, header, rows in _figure_tables(name, c):
-            parts.append(_html_table(header, rows, caption))
-        parts.append("</section>")
-    for name, message in report.errors.items():
-        parts.append(f"<section id=\"{esc(name)}\"><h2>{esc(_label(name))}</h2>"
-                     f"<p>Refused: {esc(message)}</p></section>")
-    parts.append("</body></html>\n")
-    return "\n".join(parts)
-
-
-def _md_table(header, rows):
-    def line(cells):
-        return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
-    return "\n".join([line(header), line(["---"] * len(header))] + [line(r) for r in rows])
-
-
-def _markdown(report, settings, title, maxima):
-    parts = [f"# {title}", "", _settings_line(settings) + ".", "", "## Summary", ""]
-    header, rows = _summary_rows(report)
-    parts += [_md_table(header, rows), ""]
-    for name, c in report.comparisons.items():
-        parts += [f"## {_label(name)}", "",
-                  f"![{_label(name)}]({report.pictures[name].name})", "",
-                  f"Heat scale: blue 0 to red {fmt(maxima[name])} (scene units).", ""]
-        for caption, header, rows in _figure_tables(name, c):
-            parts += [f"**{caption}**", "", _md_table(header, rows), ""]
-    for name, message in report.errors.items():
-        parts += [f"## {_label(name)}", "", f"Refused: {message}", ""]
-    return "\n".join(parts)
-
-
 # ================================================================== operator
-def _scheme_items():
-    return tuple((name, _label(name), f"Compare {_label(name)} with Catmull-Clark")
-                 for name in schemes.SCHEMES)
-
-
-_SCHEME_ITEMS = _scheme_items()     # static enum items: Blender keeps the strings
+# Static enum items: Blender keeps the strings.
+_SCHEME_ITEMS = tuple((name, scheme_label(name),
+                       f"Compare {scheme_label(name)} with Catmull-Clark")
+                      for name in schemes.SCHEMES)
+MAX_REPORT_LEVELS = 5     # the report renders every scheme at these levels
 
 
 class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
@@ -746,16 +429,15 @@ class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
     schemes: EnumProperty(name="Schemes", description="Schemes to compare with Catmull-Clark",
                           items=_SCHEME_ITEMS, options={'ENUM_FLAG'},
                           default={item[0] for item in _SCHEME_ITEMS})
-    levels: IntProperty(name="Levels", description="Subdivision levels of every result",
-                        default=2, min=1, max=5)
+    levels: levels_property("Subdivision levels of every result", default=2,
+                            max=MAX_REPORT_LEVELS)
     engine: EnumProperty(name="Engine", description="Render engine (on the CPU)",
                          items=(("CYCLES", "Cycles", "Cycles on the CPU, 16 samples"),
                                 ("WORKBENCH", "Workbench", "Workbench, studio light")),
                          default="CYCLES")
     size: IntProperty(name="Panel Size", description="Width and height of each panel, pixels",
                       default=320, min=64, max=2048, subtype='PIXEL')
-    use_creases: BoolProperty(name="Use Creases", default=True,
-                              description="Use the mesh's edge and vertex creases")
+    use_creases: use_creases_property()
 
     @classmethod
     def poll(cls, context):
@@ -781,8 +463,6 @@ class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
         layout.column(align=True).prop(self, "schemes")
 
     def execute(self, context):
-        from .mesh_io import mesh_to_polymesh
-
         if not self.directory:
             self.report({'ERROR'}, "Choose a folder for the report")
             return {'CANCELLED'}
@@ -809,3 +489,6 @@ class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
         self.report({'INFO'}, f"Report of {len(report.comparisons)} scheme(s) written to "
                               f"{index} in {report.times['total']:.1f} s{refused}")
         return {'FINISHED'}
+
+
+classes = (OBJECT_OT_subdivision_schemes_write_report,)

@@ -9,6 +9,13 @@
   before any test, so it must stay free of module-level imports of bpy or of
   its subpackages. Keep ``tests/`` without an ``__init__.py``, or pytest
   imports the tests as ``<checkout>.tests.*``.
+- The checkout is loaded as the package ``subdivision_schemes`` by
+  ``tools/addon_package.load_addon()`` (nothing is registered with Blender),
+  so tests import the Blender layer's repository copy as
+  ``from subdivision_schemes.operators import mesh_io`` and its pure parts
+  as ``from subdivision_schemes.pipeline import png`` (no bpy needed). A
+  ``PolyMesh`` exchanged with that copy comes from
+  ``subdivision_schemes.schemes``, not from the top-level ``schemes``.
 - Marker ``blender``: tests that import bpy. They are skipped when bpy is not
   installed. Run only them with ``pytest -m blender``.
 - ``installed_extension``: builds the zip and installs it into the
@@ -42,6 +49,10 @@ atexit.register(shutil.rmtree, _USER_RESOURCES, ignore_errors=True)
 
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
+from addon_package import load_addon  # noqa: E402
+
+load_addon()
 
 HAVE_BPY = importlib.util.find_spec("bpy") is not None
 if HAVE_BPY:
@@ -113,7 +124,7 @@ def installed_extension(extension_zip):
     Returns the add-on module name, ``bl_ext.user_default.subdivision_schemes``.
     """
     global _installed_module
-    missing = [p for p in ("schemes/__init__.py", "operators/mesh_io.py")
+    missing = [p for p in ("schemes/__init__.py", "operators/mesh_io/__init__.py")
                if not (ROOT / p).is_file()]
     if missing:
         pytest.skip(f"the add-on needs {', '.join(missing)}, which does not exist yet")

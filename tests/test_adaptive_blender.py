@@ -134,8 +134,8 @@ def test_live_modifier_follows_the_camera(live, monkeypatch):
     far_faces, open_edges, euler, _d = evaluated_mesh_stats(obj)
     assert open_edges == 0 and euler == 0
     calls = []
-    original = live._compute_adaptive
-    monkeypatch.setattr(live, "_compute_adaptive",
+    original = live.update.compute_adaptive
+    monkeypatch.setattr(live.update, "compute_adaptive",
                         lambda *a, **k: calls.append(1) or original(*a, **k))
     aim(cam, (2.5, 0.0, 1.0))                 # closer: the handler re-runs
     near_faces, open_edges, _e, _d = evaluated_mesh_stats(obj)

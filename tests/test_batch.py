@@ -12,12 +12,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "tools"))
-from addon_package import load_addon  # noqa: E402
-
-load_addon()
-from subdivision_schemes.operators import batch  # noqa: E402
+from subdivision_schemes.pipeline import batch_cli as batch
+from subdivision_schemes.pipeline import batch_workers
 
 
 def make_tree(root, names):
@@ -123,7 +119,7 @@ STAND_IN = textwrap.dedent('''
 def stand_in(tmp_path, monkeypatch):
     script = tmp_path / "stand_in_worker.py"
     script.write_text(STAND_IN)
-    monkeypatch.setattr(batch, "worker_command", lambda: [sys.executable, str(script)])
+    monkeypatch.setattr(batch_workers, "worker_command", lambda: [sys.executable, str(script)])
     return script
 
 

@@ -9,7 +9,6 @@ cover every asset exactly once; results are identical across runs and across
 import hashlib
 import json
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
@@ -19,11 +18,7 @@ import schemes
 bpy = pytest.importorskip("bpy")
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "tools"))
-from addon_package import load_addon  # noqa: E402
-
-load_addon()
-from subdivision_schemes.operators import batch  # noqa: E402
+from subdivision_schemes.pipeline import batch_cli as batch  # noqa: E402
 from schemes.obj_io import read_obj  # noqa: E402
 
 pytestmark = pytest.mark.blender

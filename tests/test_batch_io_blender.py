@@ -545,23 +545,6 @@ def test_files_in_one_process_do_not_leak(batch_io, assets, tmp_path):
     assert len(bpy.data.objects) == 1 and len(bpy.data.materials) <= 1
 
 
-# =============================================================== stitching
-def test_stitch_map_glues_split_edges_but_not_touching_points(batch_io):
-    # two triangles sharing edge (p1, p2), stored with split vertices, plus a
-    # third triangle touching p0 at a point only
-    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0],      # face 0: 0 1 2
-                  [1, 0, 0], [1, 1, 0], [0, 1, 0],      # face 1: 3 4 5 (3 = 1, 5 = 2)
-                  [0, 0, 0], [-1, 0, 0], [0, -1, 0]],   # face 2: 6 7 8 (6 = 0)
-                 np.float32)
-    cv = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8])
-    off = np.array([0, 3, 6, 9])
-    # face 1 goes 3 -> 4 -> 5, i.e. (1,0)->(1,1)->(0,1): its edge 5 -> 3 runs
-    # (0,1)->(1,0), the reverse of face 0's edge 1 -> 2
-    pairs = batch_io.stitch_map(p, cv, off)
-    assert sorted(map(tuple, pairs.tolist())) == [(3, 1), (5, 2)]
-    assert batch_io.stitch_map(p[:0], cv[:0], off[:1]).shape == (0, 2)
-
-
 def test_timing_is_reported(batch_io, assets, tmp_path):
     _folder, made, _ = assets
     summary = batch_io.process_file(made["suzanne"]["glb"], tmp_path / "s.glb", JOB)

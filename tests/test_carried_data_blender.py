@@ -33,13 +33,12 @@ reproduces for catmull_clark and simple:
 import numpy as np
 import pytest
 
-import schemes
-
 bpy = pytest.importorskip("bpy")
 from mathutils.kdtree import KDTree  # noqa: E402
 
 from blender_reference import ATTRIBUTE_PROPS, domain_size, read_attribute  # noqa: E402
-from operators import mesh_io  # noqa: E402
+from subdivision_schemes import schemes  # noqa: E402
+from subdivision_schemes.operators import mesh_io  # noqa: E402
 
 pytestmark = pytest.mark.blender
 

@@ -22,6 +22,8 @@ from test_metrics import uv_sphere
 
 bpy = pytest.importorskip("bpy")
 from blender_reference import RecordingLayout  # noqa: E402
+from subdivision_schemes.pipeline.distances import point_triangle_distance  # noqa: E402
+
 pytestmark = pytest.mark.blender
 
 TOLERANCE = 1e-5
@@ -87,22 +89,11 @@ def test_nearest_points_agree_with_brute_force_and_blender(compare):
     a, b, c = (np.repeat(vertices[triangles[:, k]][None], len(points), 0).reshape(-1, 3)
                for k in range(3))
     p = np.repeat(points, len(triangles), 0)
-    brute = compare._point_triangle_distance(p, a, b, c).reshape(len(points), -1).min(1)
+    brute = point_triangle_distance(p, a, b, c).reshape(len(points), -1).min(1)
     assert np.abs(ours - brute).max() < 1e-6
     tree = BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(), all_triangles=True)
     theirs = np.array([tree.find_nearest(q)[3] for q in points.tolist()])
     assert np.abs(ours - theirs).max() < 1e-5
-
-
-def test_point_triangle_distance_regions(compare):
-    """Each Voronoi region of a triangle against its closed form."""
-    a, b, c = np.array([[0.0, 0, 0]]), np.array([[1.0, 0, 0]]), np.array([[0.0, 1, 0]])
-    cases = {(0.2, 0.2, 0.5): 0.5, (-1, -1, 0): math.sqrt(2), (2, -1, 0): math.sqrt(2),
-             (-1, 2, 1): math.sqrt(3), (0.5, -2, 0): 2.0, (-3, 0.5, 0): 3.0,
-             (1, 1, 0): math.sqrt(2) / 2}
-    for point, expected in cases.items():
-        got = compare._point_triangle_distance(np.array([point], float), a, b, c)[0]
-        assert got == pytest.approx(expected, abs=1e-15), point
 
 
 # ============================================================ the comparison
@@ -302,7 +293,7 @@ def test_operator_reports_a_refused_cage_and_creates_nothing(compare):
 def test_context_menu_entry(compare, installed_extension):
     ui = importlib.import_module(f"{installed_extension}.ui")
     draw = bpy.types.VIEW3D_MT_object_context_menu._dyn_ui_initialize()
-    assert ui.menu_object_compare in draw
+    assert ui.menus.menu_object_compare in draw
 
 
 def test_modifier_panel_button_runs_with_the_modifiers_settings(compare, installed_extension):
@@ -316,7 +307,7 @@ def test_modifier_panel_button_runs_with_the_modifiers_settings(compare, install
     settings = live.settings_of(mod)
     settings.levels, settings.butterfly_tension, settings.boundary = 1, 0.05, "edge_and_corner"
     layout = RecordingLayout()
-    ui.draw_carrier(layout, bpy.context, cage, mod)
+    ui.modifier_panel.draw_carrier(layout, bpy.context, cage, mod)
     ops = [vars(op) for idname, op in layout.operators if idname == compare.OBJECT_OT_subdivision_schemes_compare.bl_idname]
     assert len(ops) == 1
     props = ops[0]

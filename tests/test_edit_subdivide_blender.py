@@ -85,7 +85,7 @@ def read(obj):
 
 
 def polymesh(obj):
-    from operators.mesh_io import mesh_to_polymesh   # the repository copy
+    from subdivision_schemes.operators.mesh_io import mesh_to_polymesh   # the repository copy
     return mesh_to_polymesh(obj.data)
 
 
@@ -450,7 +450,7 @@ def test_vertex_groups_survive_and_follow_the_region(installed_extension, empty_
     select_faces(obj, mask)
     assert run_edit(obj, scheme="catmull_clark", levels=1) == {'FINISHED'}
     assert [g.name for g in obj.vertex_groups] == ["Weights", "Unused"]
-    from operators.mesh_io import mesh_to_polymesh, read_vertex_groups
+    from subdivision_schemes.operators.mesh_io import mesh_to_polymesh, read_vertex_groups
     weights = read_vertex_groups(obj)["Weights"]
     assert np.isnan(read_vertex_groups(obj)["Unused"]).all()
     # vertices that stayed where they were (outside the region and on its

@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-import schemes
-
 bpy = pytest.importorskip("bpy")
+from subdivision_schemes import schemes  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -29,7 +28,7 @@ def test_custom_normals_are_the_limit_normals(installed_extension, empty_scene, 
     bpy.ops.mesh.primitive_torus_add(major_segments=12, minor_segments=8)
     obj = bpy.context.object
     bpy.ops.object.shade_smooth()        # custom normals show on smooth faces only
-    from operators.mesh_io import mesh_to_polymesh   # the operator's reading: same edge order
+    from subdivision_schemes.operators.mesh_io import mesh_to_polymesh   # same edge order
     cage = mesh_to_polymesh(obj.data)
     assert bpy.ops.object.subdivision_schemes_subdivide(
         scheme=scheme, levels=2, use_limit_surface=True, use_limit_normals=True) == {'FINISHED'}

@@ -130,7 +130,7 @@ def test_add_modifier_operator_and_menu(live, installed_extension):
     assert [m.name for m in live.carriers(obj)] == ["Butterfly Subdivision"]
     menu = bpy.types.OBJECT_MT_modifier_add_generate
     ui = importlib.import_module(f"{installed_extension}.ui")
-    assert ui.menu_modifier_add in menu._dyn_ui_initialize()
+    assert ui.menus.menu_modifier_add in menu._dyn_ui_initialize()
 
 
 def test_every_scheme_as_a_modifier(live, mesh_io):
@@ -160,10 +160,10 @@ def test_moving_vertices_reuses_the_stencils(live, mesh_io):
     mod = live.add_modifier(obj, "catmull_clark")
     live.settings_of(mod).levels = 2
     viewport, _ = live.result_objects(mod)
-    refiner = live._state.entries[viewport.name].refiner
+    refiner = live.cache.state.entries[viewport.name].refiner
     moved = move_vertices(obj)
-    assert live._state.timing["action"] == "positions"
-    assert live._state.entries[viewport.name].refiner is refiner
+    assert live.cache.state.timing["action"] == "positions"
+    assert live.cache.state.entries[viewport.name].refiner is refiner
     assert_same(evaluated(obj), core_result(mesh_io, obj, "catmull_clark", 2))
     theirs = builtin_subsurf(obj, 2)
     ours = evaluated(obj)
@@ -182,7 +182,7 @@ def test_triangulation_is_kept_while_dragging(live, mesh_io):
     obj.data.vertices[0].co = (-3.0, -3.0, 0.0)     # the other diagonal is now shorter
     obj.data.update()
     bpy.context.view_layer.update()
-    assert live._state.timing["action"] == "positions"
+    assert live.cache.state.timing["action"] == "positions"
     dragged = evaluated(obj)
     assert dragged[1] == first
     core = importlib.import_module(mesh_io.__name__.rsplit(".", 2)[0] + ".schemes")
@@ -205,7 +205,7 @@ def test_adding_and_removing_geometry_rebuilds(live, mesh_io):
     bm.free()
     obj.data.update()
     bpy.context.view_layer.update()
-    assert live._state.timing["action"] == "full"
+    assert live.cache.state.timing["action"] == "full"
     assert_same(evaluated(obj), core_result(mesh_io, obj, "loop", 1))
     bm = bmesh.new()
     bm.from_mesh(obj.data)
@@ -226,7 +226,7 @@ def test_edit_mode_edits_follow(live, mesh_io):
         vertex.co.z += 0.2
     bmesh.update_edit_mesh(obj.data)
     bpy.context.view_layer.update()
-    assert live._state.timing["action"] == "positions"
+    assert live.cache.state.timing["action"] == "positions"
     shown = evaluated(obj)
     bpy.ops.object.mode_set(mode='OBJECT')
     assert_same(shown, core_result(mesh_io, obj, "catmull_clark", 1))
@@ -236,7 +236,7 @@ def test_edit_mode_edits_follow(live, mesh_io):
     bmesh.ops.subdivide_edges(bm, edges=list(bm.edges)[:10], cuts=1, use_grid_fill=True)
     bmesh.update_edit_mesh(obj.data)
     bpy.context.view_layer.update()
-    assert live._state.timing["action"] == "full"
+    assert live.cache.state.timing["action"] == "full"
     shown = evaluated(obj)
     bpy.ops.object.mode_set(mode='OBJECT')
     assert_same(shown, core_result(mesh_io, obj, "catmull_clark", 1))
@@ -248,14 +248,14 @@ def test_handler_does_not_loop(live, monkeypatch):
     mod = live.add_modifier(obj, "loop")
     live.settings_of(mod).render_levels = 1    # one result object to count
     calls = []
-    original = live._compute
+    original = live.update.compute
 
     def counting(*args):
         action = original(*args)
         calls.append(action)
         return action
 
-    monkeypatch.setattr(live, "_compute", counting)
+    monkeypatch.setattr(live.update, "compute", counting)
     move_vertices(obj)
     for _ in range(3):
         bpy.context.view_layer.update()
@@ -273,12 +273,12 @@ def test_settings_change_levels_and_render_levels(live, mesh_io):
     assert_same(evaluated(obj), core_result(mesh_io, obj, "doo_sabin", 2))
     settings.render_levels = 3
     viewport, render = live.owned_results(mod)
-    key = live._socket_id(mod.node_group, live.RENDER_SOCKET)
-    assert live._socket_value(mod, key) == render
+    key = live.carrier.socket_id(mod.node_group, live.RENDER_SOCKET)
+    assert live.carrier.socket_value(mod, key) == render
     expected = core_result(mesh_io, obj, "doo_sabin", 3)
     assert len(render.data.polygons) == expected.n_faces
     settings.render_levels = 2
-    assert live._socket_value(mod, key) == viewport          # same levels: render shows the viewport result
+    assert live.carrier.socket_value(mod, key) == viewport          # same levels: render shows the viewport result
 
 
 def test_render_uses_render_levels(live, mesh_io, tmp_path):
@@ -318,12 +318,12 @@ def test_nothing_runs_while_rendering(live, mesh_io):
     obj = add_object("cube")
     mod = live.add_modifier(obj, "catmull_clark")
     before = evaluated(obj)
-    live.on_render_init(bpy.context.scene)
+    live.handlers.on_render_init(bpy.context.scene)
     try:
         move_vertices(obj)
         assert evaluated(obj)[0].tobytes() == before[0].tobytes()
     finally:
-        live.on_render_end(bpy.context.scene)
+        live.handlers.on_render_end(bpy.context.scene)
     move_vertices(obj, seed=1)
     assert_same(evaluated(obj), core_result(mesh_io, obj, "catmull_clark", 1))
     assert live.error_of(mod) is None
@@ -480,8 +480,8 @@ def test_blenders_own_apply_works_too(live, mesh_io):
 def test_cache_forgotten_after_undo_or_load(live, mesh_io):
     obj = add_object("cube")
     live.add_modifier(obj, "loop")
-    live.on_file_or_undo(None)
-    assert not live._state.entries
+    live.handlers.on_file_or_undo(None)
+    assert not live.cache.state.entries
     move_vertices(obj)
     assert_same(evaluated(obj), core_result(mesh_io, obj, "loop", 1))
 
@@ -491,23 +491,23 @@ def test_ui_edits_are_debounced_into_one_update(live, mesh_io, monkeypatch):
     updates it once, the render result later when idle."""
     obj = add_object()
     mod = live.add_modifier(obj, "catmull_clark")
-    monkeypatch.setattr(live, "use_timers", lambda: True)
+    monkeypatch.setattr(live.scheduling, "use_timers", lambda: True)
     calls = []
-    original = live.update_object
-    monkeypatch.setattr(live, "update_object",
+    original = live.scheduling.update_object
+    monkeypatch.setattr(live.scheduling, "update_object",
                         lambda cage, render=None: calls.append(render) or original(cage, render))
     try:
         for seed in range(3):
             move_vertices(obj, seed=seed)
-        assert calls == [] and obj.name in live._state.pending
-        assert bpy.app.timers.is_registered(live._flush)
-        live._flush()
+        assert calls == [] and obj.name in live.cache.state.pending
+        assert bpy.app.timers.is_registered(live.scheduling.flush)
+        live.scheduling.flush()
         assert calls == [None]
-        assert obj.name in live._state.render_stale     # render levels 2 != 1
-        live._flush_render()
-        assert calls == [None, True] and not live._state.render_stale
+        assert obj.name in live.cache.state.render_stale     # render levels 2 != 1
+        live.scheduling.flush_render()
+        assert calls == [None, True] and not live.cache.state.render_stale
     finally:
-        for timer in (live._flush, live._flush_render):
+        for timer in (live.scheduling.flush, live.scheduling.flush_render):
             if bpy.app.timers.is_registered(timer):
                 bpy.app.timers.unregister(timer)
     assert_same(evaluated(obj), core_result(mesh_io, obj, "catmull_clark", 1))
@@ -538,7 +538,7 @@ def test_panel_draws_only_existing_properties(live, installed_extension):
     layout = RecordingLayout()
     for scheme in schemes.SCHEMES:
         mod = live.add_modifier(obj, scheme)
-        ui.draw_carrier(layout, bpy.context, obj, mod)
+        ui.modifier_panel.draw_carrier(layout, bpy.context, obj, mod)
         live.remove_modifier(obj, mod)
     assert {"levels", "render_levels", "uv_smooth", "butterfly_tension",
             "kobbelt_tension", "loop_beta", "triangulate"} <= set(layout.props)

@@ -1,30 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Blender Mesh / BMesh <-> PolyMesh transfer (operators/mesh_io.py)."""
 
-import os
-import sys
-import tempfile
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-ROOT = Path(__file__).resolve().parent.parent
-# tests/conftest.py does both of these before bpy is imported; repeat them
-# (harmlessly) so the module also works where that conftest is absent.
-os.environ.setdefault("BLENDER_USER_RESOURCES",
-                      tempfile.mkdtemp(prefix="subdivision_schemes_mesh_io_"))
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 bpy = pytest.importorskip("bpy")
 import bmesh  # noqa: E402
 
-from schemes.errors import GeometryError, TopologyError  # noqa: E402
-from schemes.mesh import PolyMesh  # noqa: E402
-
-
-from operators import mesh_io  # noqa: E402  (operators/__init__.py imports no bpy)
+from subdivision_schemes.schemes.errors import GeometryError, TopologyError  # noqa: E402
+from subdivision_schemes.schemes.mesh import PolyMesh  # noqa: E402
+from subdivision_schemes.operators import mesh_io  # noqa: E402
 from blender_reference import ATTRIBUTE_PROPS, read_attribute  # noqa: E402
 mesh_to_polymesh = mesh_io.mesh_to_polymesh
 bmesh_to_polymesh = mesh_io.bmesh_to_polymesh
@@ -642,7 +627,7 @@ def test_bmesh_reads_vertex_groups(scene):
 
 def test_subdivided_vertex_groups_follow_blender_rules(scene):
     """Linear weights; base vertices keep membership, new ones need weight != 0."""
-    import schemes
+    from subdivision_schemes import schemes
     ob = grouped_object(scene)
     pm = mesh_to_polymesh(ob.data, vertex_groups=ob)
     out = schemes.subdivide(pm, "catmull_clark", 1)

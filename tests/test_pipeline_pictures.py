@@ -102,7 +102,8 @@ def test_picture_layout(size):
     out = picture.compose(*panels, ramp, 0.25, size, "loop", 1, Mesh(6), Comparison())
     assert out.shape == (height, width, 3)
     for k, value in enumerate((0.2, 0.5, 0.8)):
-        np.testing.assert_array_equal(out[top:top + size, k * size:(k + 1) * size], value)
+        np.testing.assert_array_equal(out[top:top + size, k * size:(k + 1) * size],
+                                      np.float32(value))
     legend = out[top + size:]
     bar = legend[legend.shape[0] // 3, size + size // 10 + 1:2 * size - size // 10 - 1]
     assert bar[0, 2] > 0.9 and bar[-1, 0] > 0.9           # blue on the left, red on the right

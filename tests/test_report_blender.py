@@ -45,7 +45,7 @@ def read_png(path):
 @pytest.fixture(scope="module")
 def addon(installed_extension):
     return {name: importlib.import_module(f"{installed_extension}.{name}")
-            for name in ("schemes", "operators.report", "operators.compare")}
+            for name in ("schemes", "operators.report", "operators.compare", "pipeline.picture")}
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +81,7 @@ def test_pictures_have_three_panels_and_are_not_blank(written, addon):
     report, out, _before, _after = written
     height, width = addon["operators.report"].picture_shape(SIZE)
     assert width == 3 * SIZE
-    top, _bottom = addon["operators.report"]._strip_heights(SIZE)
+    top, _bottom = addon["pipeline.picture"].strip_heights(SIZE)
     for scheme in SCHEMES:
         pixels = read_png(out / f"compare_{scheme}.png")
         assert pixels.shape == (height, width, 4)

@@ -5,8 +5,10 @@
         [--compare] [--jobs N] [--shard I/N] [--quiet] [--overwrite] [--timeout S]
     blender --background --factory-startup --python tools/batch.py -- <the same arguments>
 
-``--help`` lists every option; operators/batch.py says how a run goes. Exit
+``--help`` lists every option; pipeline/batch_cli.py says how a run goes. Exit
 code 0 when every asset succeeded, 1 when any failed, 2 for a bad command line.
+The run starts this script again as its workers (``--worker PLAN``), which
+process the assets with Blender (operators/batch_io.py).
 """
 
 import sys
@@ -16,8 +18,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))   # Blender's --python 
 from addon_package import load_addon  # noqa: E402
 
 
-if __name__ == "__main__":
+def main():
     load_addon()
-    from subdivision_schemes.operators import batch
+    from subdivision_schemes.pipeline import batch_cli, batch_workers
 
-    sys.exit(batch.main())
+    arguments = batch_cli.script_arguments(None)
+    if arguments[:1] == ["--worker"]:
+        from subdivision_schemes.operators import batch_io
+        return batch_workers.worker_main(Path(arguments[1]), batch_io.process_file)
+    return batch_cli.main()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
