@@ -241,7 +241,7 @@ def test_mesh_lebesgue_constant_covers_configurations_outside_the_set():
 
 # --------------------------------------------------------- the 4-point curve
 def _four_point_lebesgue(w, levels):
-    """Independent of schemes.curves: the fundamental function of the 4-point rule
+    """Independent of schemes.catalog.curves: the fundamental function of the 4-point rule
     on Z (a delta refined ``levels`` times), then max over x of Σ_k |φ(x - k)|."""
     n = 16
     phi = np.zeros(n)

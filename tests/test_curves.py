@@ -1,4 +1,4 @@
-"""Curve subdivision (schemes.curves): kernels, end rules, limits, errors.
+"""Curve subdivision (schemes/catalog/curves.py): kernels, end rules, limits, errors.
 
 References: the limits of Chaikin and of the cubic kernel are SciPy's uniform
 B-splines (quadratic and cubic) of the control polygon, periodic for closed

@@ -9,7 +9,8 @@
 - No module imports another module's private name, and there is no import
   circle (imports inside functions count: a circle hidden in a function is
   still a circle).
-- Modules stay under about 600 lines.
+- Modules stay under about 600 lines; Blender classes are registered
+  through each module's ``classes`` tuple.
 """
 
 import ast
@@ -21,7 +22,8 @@ ROOT = Path(__file__).resolve().parent.parent
 SCHEME_LAYERS = ("core", "rules", "refinement", "catalog", "refiner", "surface", "api",
                  "__init__")
 ADDON_LAYERS = ("schemes", "pipeline", "operators", "ui", "__init__")
-BLENDER_MODULES = {"bpy", "bmesh", "mathutils", "gpu", "bgl", "blf", "addon_utils", "bpy_extras"}
+BLENDER_MODULES = {"bpy", "bmesh", "mathutils", "gpu", "bgl", "blf", "addon_utils", "bpy_extras",
+                   "bl_ui"}
 MAX_LINES = 600
 LONGER = {}          # path -> why it may be longer (none today)
 
@@ -199,3 +201,22 @@ def test_no_comment_refers_to_an_issue_number():
             lowered = line.lower()
             assert "issue " not in lowered or not any(
                 f"issue {k}" in lowered for k in range(1, 100)), f"{path}:{number}: {line}"
+
+
+BLENDER_BASES = {"Operator", "Panel", "Menu", "PropertyGroup", "UIList", "AddonPreferences"}
+
+
+@pytest.mark.parametrize("name", [n for n in MODULES if n.startswith(("operators", "ui"))])
+def test_blender_classes_are_registered_through_classes(name):
+    """Registration is one ``classes`` tuple per module (mirrored in unregister)."""
+    tree = ast.parse(MODULES[name].read_text())
+    defined = {node.name for node in tree.body if isinstance(node, ast.ClassDef)
+               and any(isinstance(b, ast.Attribute) and b.attr in BLENDER_BASES
+                       for b in node.bases)}
+    listed = set()
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "classes"
+                                                for t in node.targets):
+            listed = {n.id for n in ast.walk(node.value) if isinstance(n, ast.Name)}
+    assert defined <= listed, f"{MODULES[name].relative_to(ROOT)}: {sorted(defined - listed)} " \
+                              f"not in classes"
