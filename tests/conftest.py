@@ -4,7 +4,12 @@
 - Blender's user folders point at a throwaway directory BEFORE anything
   imports ``bpy``, so tests never read or write the real Blender config.
 - The repository root is importable, so ``import schemes`` works (plain
-  Python, no bpy). The root is itself a package (the add-on's
+  Python, no bpy), and so is ``tests/``, whose helpers (``meshes``,
+  ``blender_reference``, ``ray_helpers``) the test folders share.  The
+  folders mirror the layers: ``core/``, ``rules/``, ``refinement/``,
+  ``catalog/``, ``refiner/``, ``surface/``, ``api/`` (the ``schemes``
+  package), ``pipeline/`` and ``blender/`` (the add-on); ``test_layers.py``
+  checks the layering itself. The root is itself a package (the add-on's
   ``__init__.py``): pytest imports that file, as ``<checkout folder name>``,
   before any test, so it must stay free of module-level imports of bpy or of
   its subpackages. Keep ``tests/`` without an ``__init__.py``, or pytest
@@ -49,6 +54,8 @@ atexit.register(shutil.rmtree, _USER_RESOURCES, ignore_errors=True)
 
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+# the shared helpers (meshes, blender_reference, ray_helpers) for the test folders
+sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "tools"))
 from addon_package import load_addon  # noqa: E402
 

@@ -218,7 +218,7 @@ def local_limit(level, scheme, boundary, options, depth=LIMIT_DEPTH, rings=LIMIT
     pl, pr of a sharp edge read the curve beyond it, and the sub-mesh's cut edges
     count as boundary), so the faces of the tracked vertices alone (``rings`` = 0,
     what local_limit.py keeps) are not enough.  With ``rings`` = 1, the faces around
-    their 1-rings, the result equals refining the whole mesh (tests/test_sqrt3.py
+    their 1-rings, the result equals refining the whole mesh (tests/catalog/test_sqrt3.py
     compares the two, with creases, darts and both boundary modes).
     """
     masks = scheme.limit_masks(level, boundary, options)

@@ -8,7 +8,7 @@ ints rounded half away from zero, bools any-true, NaN vertex-group weights
 copy other data from the origin element.  Creases carry the decayed sharpness
 (``rules/sharpness.py``).
 
-Source: Blender 4.2 and 5.0.1, measured (tests/test_carried_data_blender.py).
+Source: Blender 4.2 and 5.0.1, measured (tests/refiner/test_carried_data_blender.py).
 Design notes: docs/carried-data.md.
 """
 

@@ -129,7 +129,7 @@ def test_stencils_compose_across_levels_and_apply_to_any_width():
 
 def test_point_attributes_are_carried_linearly_like_blender():
     """Blender's modifier interpolates float point attributes linearly (as
-    Simple does), not through the smoothing masks (tests/test_carried_data_blender.py
+    Simple does), not through the smoothing masks (tests/refiner/test_carried_data_blender.py
     checks this against Blender); other schemes smooth them with their masks."""
     mesh = meshes.torus_grid(6, 5)
     mesh.point_attributes["height"] = mesh.positions[:, 2].copy()

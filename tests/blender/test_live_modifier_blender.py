@@ -569,7 +569,7 @@ def test_vertex_groups_reach_the_evaluated_mesh_and_apply(live, mesh_io):
     order = [int(np.argmin(np.linalg.norm(their_positions - p, axis=1))) for p in ours_positions]
     for name in ("Left", "Empty"):
         # Blender 5.1+ also keeps zero-weight new vertices as members (see
-        # tests/test_carried_data_blender.py, assert_membership)
+        # tests/refiner/test_carried_data_blender.py, assert_membership)
         extra = np.isnan(shown[name]) & ~np.isnan(theirs[name][order])
         if bpy.app.version < (5, 1, 0):
             assert not extra.any(), name

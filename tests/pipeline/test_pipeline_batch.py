@@ -1,6 +1,6 @@
 """pipeline/batch_job.py, stitch.py, files.py: a batch job's checks and
 settings, seam stitching and safe file placement, without Blender (the
-command line: tests/test_batch.py)."""
+command line: tests/pipeline/test_batch.py)."""
 
 import json
 import os

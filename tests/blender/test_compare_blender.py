@@ -4,7 +4,7 @@ comparison with Blender's Catmull-Clark, the operator and the panel button.
 Known answers: identical meshes are 0 apart; a flat grid moved along its
 normal by d is d away everywhere; spheres of radii r and r + d are d apart
 (vertex-sampled, both ways); our catmull_clark with limit=True is Blender's
-limit surface to 1e-5 (tests/test_catmull_clark_blender.py compares the
+limit surface to 1e-5 (tests/catalog/test_catmull_clark_blender.py compares the
 vertices themselves to 1e-6); the BVH search agrees with a brute-force
 search over every triangle and with Blender's own float32 distances.
 """
@@ -18,7 +18,7 @@ import pytest
 
 import meshes
 import schemes
-from test_metrics import uv_sphere
+from meshes import uv_sphere
 
 bpy = pytest.importorskip("bpy")
 from blender_reference import RecordingLayout  # noqa: E402

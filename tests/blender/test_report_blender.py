@@ -16,7 +16,7 @@ bpy = pytest.importorskip("bpy")
 
 pytestmark = pytest.mark.blender
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCHEMES = ("loop", "butterfly", "doo_sabin")
 SIZE = 48
 DATA = ("objects", "meshes", "materials", "images", "scenes", "cameras", "lights", "worlds")

@@ -2,7 +2,7 @@
 line, and what happens when a worker crashes or hangs (a stand-in worker).
 
 The real per-file work (Blender's importers and exporters) is tested in
-tests/test_batch_io_blender.py, the whole command in tests/test_batch_blender.py.
+tests/blender/test_batch_io_blender.py, the whole command in tests/blender/test_batch_blender.py.
 """
 
 import json

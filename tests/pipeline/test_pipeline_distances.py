@@ -1,6 +1,6 @@
 """pipeline/distances.py: exact point-triangle distances and their summaries,
 without Blender (the BVH search that finds the triangle is in
-tests/test_compare_blender.py)."""
+tests/blender/test_compare_blender.py)."""
 
 import math
 

@@ -17,7 +17,7 @@ import schemes
 
 bpy = pytest.importorskip("bpy")
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 from subdivision_schemes.pipeline import batch_cli as batch  # noqa: E402
 from schemes.core.obj_io import read_obj  # noqa: E402
 
@@ -112,7 +112,7 @@ def test_results_are_identical_across_runs_and_jobs(library, tmp_path):
     assert run_batch(library / "good", first) == batch.EXIT_OK
     assert run_batch(library / "good", second, "--jobs", "2") == batch.EXIT_OK
     # .blend files hold memory addresses, so their bytes differ between runs
-    # (their mesh data does not: tests/test_batch_io_blender.py)
+    # (their mesh data does not: tests/blender/test_batch_io_blender.py)
     same_bytes = {k: v for k, v in digests(first).items() if not k.endswith(".blend")}
     assert same_bytes == {k: v for k, v in digests(second).items()
                           if not k.endswith(".blend")}

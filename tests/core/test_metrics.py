@@ -11,32 +11,13 @@ import numpy as np
 import pytest
 
 import meshes
+from meshes import uv_sphere
 import schemes
 from schemes import metrics
 
 
 def unit_cube():
     return meshes.cube(0.5)         # corners at +-0.5: side 1
-
-
-def uv_sphere(radius=1.0, rings=16, segments=32):
-    """A UV sphere: poles, rings x segments quads between them, triangle fans
-    at the poles; every vertex on the sphere of ``radius``."""
-    theta = np.arange(1, rings) * np.pi / rings
-    phi = np.arange(segments) * 2 * np.pi / segments
-    t, p = np.meshgrid(theta, phi, indexing="ij")
-    ring = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
-    positions = np.concatenate([[[0, 0, 1]], ring, [[0, 0, -1]]]) * radius
-    south = len(positions) - 1
-
-    def at(r, s):
-        return 1 + r * segments + s % segments
-
-    faces = [[0, at(0, s), at(0, s + 1)] for s in range(segments)]
-    faces += [[at(r, s), at(r + 1, s), at(r + 1, s + 1), at(r, s + 1)]
-              for r in range(rings - 2) for s in range(segments)]
-    faces += [[at(rings - 2, s), south, at(rings - 2, s + 1)] for s in range(segments)]
-    return schemes.PolyMesh.from_faces(positions, faces)
 
 
 def flat_grid(nx=4, ny=3):
