@@ -17,6 +17,7 @@ subdivision needs (for example the step parity of sqrt(3) subdivision).
 
 import numpy as np
 
+from .checks import INT64_MAX, INT64_MIN, first_non_finite, index_array, real_array, short
 from .errors import GeometryError, TopologyError
 
 INDEX = np.int64
@@ -40,13 +41,18 @@ class PolyMesh:
                  face_attributes=None, edge_attributes=None, metadata=None,
                  validate=True):
         self.positions = _as_positions(positions)
-        self.face_offsets = np.ascontiguousarray(face_offsets, dtype=INDEX)
-        self.corner_verts = np.ascontiguousarray(corner_verts, dtype=INDEX)
+        self.face_offsets = _indices(face_offsets, "face_offsets", validate)
+        self.corner_verts = _indices(corner_verts, "corner_verts", validate)
         if validate:
             _check_faces(self.face_offsets, self.corner_verts, len(self.positions))
         if edges is None or corner_edges is None:
             edges, corner_edges = build_edges(self.face_offsets, self.corner_verts,
                                               len(self.positions))
+        elif validate:
+            edges = _indices(edges, "edges", True)
+            corner_edges = _indices(corner_edges, "corner_edges", True)
+            _check_edges(self.face_offsets, self.corner_verts, edges, corner_edges,
+                         len(self.positions))
         self.edges = np.ascontiguousarray(edges, dtype=INDEX).reshape(-1, 2)
         self.corner_edges = np.ascontiguousarray(corner_edges, dtype=INDEX)
         self.edge_creases = _crease_array(edge_creases, len(self.edges), "edge")
@@ -58,7 +64,7 @@ class PolyMesh:
         self.edge_attributes = dict(edge_attributes or {})
         self.metadata = dict(metadata or {})
         if validate:
-            self._check_attribute_lengths()
+            self._check_attributes()
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -70,13 +76,30 @@ class PolyMesh:
         ``vertex_creases``: an (N,) array or ``{i: c}``.  Creases are 0..1.
         """
         positions = _as_positions(positions)
-        face_offsets, corner_verts = _flatten_faces(faces)
+        face_offsets, corner_verts = _flatten_faces(faces, len(positions))
         mesh = cls(positions, face_offsets, corner_verts, **attributes)
         if edge_creases is not None:
             mesh.edge_creases = mesh._edge_values_from_pairs(edge_creases)
         if vertex_creases is not None:
             mesh.vertex_creases = _vertex_values(vertex_creases, mesh.n_vertices)
         return mesh
+
+    def validate(self):
+        """The constructor's checks again, for arrays or attributes set or edited
+        after construction (every operation runs them); returns the mesh."""
+        _as_positions(self.positions)
+        offsets = _indices(self.face_offsets, "face_offsets", True)
+        corner_verts = _indices(self.corner_verts, "corner_verts", True)
+        _check_faces(offsets, corner_verts, len(self.positions))
+        _check_edges(offsets, corner_verts, _indices(self.edges, "edges", True),
+                     _indices(self.corner_edges, "corner_edges", True), len(self.positions))
+        _crease_array(self.edge_creases, len(self.edges), "edge")
+        _crease_array(self.vertex_creases, len(self.positions), "vertex")
+        for kind, values in (("uv_maps", self.uv_maps), ("metadata", self.metadata)):
+            if not isinstance(values, dict):
+                raise GeometryError(f"{kind} must be a dict, got {short(values)}")
+        self._check_attributes()
+        return self
 
     def copy(self):
         """A deep copy: no array is shared with the original."""
@@ -150,19 +173,23 @@ class PolyMesh:
     # -------------------------------------------------------------- internals
     def _edge_values_from_pairs(self, spec):
         if isinstance(spec, dict):
-            pairs = np.array(list(spec.keys()), dtype=INDEX).reshape(-1, 2)
-            values = np.array(list(spec.values()), dtype=REAL)
+            keys, values = list(spec.keys()), list(spec.values())
         else:
-            pairs, values = spec
-            pairs = np.asarray(pairs, dtype=INDEX).reshape(-1, 2)
-            values = np.asarray(values, dtype=REAL).reshape(-1)
-            if len(pairs) != len(values):
-                raise GeometryError(f"edge_creases has {len(pairs)} edges but "
-                                    f"{len(values)} values")
+            try:
+                keys, values = spec
+            except (TypeError, ValueError):
+                raise GeometryError(f"edge_creases must be {{(i, j): crease}} or (edges "
+                                    f"(E, 2), values (E,)), got {short(spec)}") from None
+        pairs = _vertex_pairs(keys)
+        values = real_array(values, "edge_creases values", GeometryError).reshape(-1)
+        if len(pairs) != len(values):
+            raise GeometryError(f"edge_creases has {len(pairs)} edges but "
+                                f"{len(values)} values")
         out = np.zeros(self.n_edges, dtype=REAL)
         if len(pairs) == 0:
             return out
-        index = self.edge_index(pairs)
+        in_range = ((pairs >= 0) & (pairs < self.n_vertices)).all(axis=1)
+        index = np.where(in_range, self.edge_index(np.where(in_range[:, None], pairs, 0)), -1)
         missing = np.flatnonzero(index < 0)
         if len(missing):
             a, b = pairs[missing[0]]
@@ -172,17 +199,33 @@ class PolyMesh:
         out[index] = values
         return out
 
-    def _check_attribute_lengths(self):
-        groups = (("uv map", self.uv_maps, self.n_corners),
-                  ("corner attribute", self.corner_attributes, self.n_corners),
-                  ("point attribute", self.point_attributes, self.n_vertices),
-                  ("face attribute", self.face_attributes, self.n_faces),
-                  ("edge attribute", self.edge_attributes, self.n_edges))
-        for kind, values, expected in groups:
+    def _check_attributes(self):
+        """Every attribute has one row per element; UV maps are (C, 2) and finite."""
+        for kind in ("point_attributes", "corner_attributes", "face_attributes",
+                     "edge_attributes"):
+            if not isinstance(getattr(self, kind), dict):
+                raise GeometryError(f"{kind} must be a dict, got {short(getattr(self, kind))}")
+        groups = (("uv map", self.uv_maps, self.n_corners, "corners"),
+                  ("corner attribute", self.corner_attributes, self.n_corners, "corners"),
+                  ("point attribute", self.point_attributes, self.n_vertices, "vertices"),
+                  ("face attribute", self.face_attributes, self.n_faces, "faces"),
+                  ("edge attribute", self.edge_attributes, self.n_edges, "edges"))
+        for kind, values, expected, elements in groups:
             for name, array in values.items():
-                if len(array) != expected:
-                    raise GeometryError(f"{kind} {name!r} has {len(array)} values, "
-                                        f"the mesh has {expected}")
+                shape = np.shape(array) if not isinstance(array, (str, bytes)) else ()
+                if len(shape) == 0 or shape[0] != expected:
+                    got = f"{shape[0]} values" if len(shape) else f"no rows ({short(array)})"
+                    raise GeometryError(f"{kind} {name!r} has {got}, the mesh has "
+                                        f"{expected} {elements}")
+        for name, uv in self.uv_maps.items():
+            values = real_array(uv, f"uv map {name!r}", GeometryError)
+            if values.shape != (self.n_corners, 2):
+                raise GeometryError(f"uv map {name!r} must have shape ({self.n_corners}, 2) "
+                                    f"(one (u, v) per corner), got {values.shape}")
+            bad = first_non_finite(values)
+            if bad is not None:
+                raise GeometryError(f"uv map {name!r} has a non-finite value at corner {bad}: "
+                                    f"{tuple(values[bad].tolist())}")
 
 
 # ---------------------------------------------------------------------- helpers
@@ -222,10 +265,31 @@ def prev_corner(face_offsets):
     return prv
 
 
+def _indices(values, name, check):
+    """An int64 array of ``values``: checked (whole numbers only) when ``check``."""
+    if check:
+        values = index_array(values, name, TopologyError)
+    return np.ascontiguousarray(values, dtype=INDEX)
+
+
+def _vertex_pairs(keys):
+    """(k, 2) int64 vertex pairs from crease keys; GeometryError for anything else."""
+    pairs = index_array(keys, "edge_creases keys", GeometryError)
+    if pairs.size == 0:
+        return pairs.reshape(0, 2)
+    if pairs.ndim != 2 or pairs.shape[1] != 2:
+        raise GeometryError(f"edge_creases keys must be vertex pairs (i, j), got "
+                            f"{short(keys[0] if isinstance(keys, list) else keys)}")
+    return pairs
+
+
 def _as_positions(positions):
+    if isinstance(positions, (str, bytes)) or positions is None:
+        raise GeometryError(f"positions must be an (N, 3) array of numbers, got "
+                            f"{short(positions)}")
     try:
         array = np.array(positions, dtype=REAL)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise GeometryError(f"positions are not numbers: {err}") from None
     if array.size == 0:
         array = array.reshape(0, 3)
@@ -238,17 +302,25 @@ def _as_positions(positions):
     return array
 
 
-def _flatten_faces(faces):
+def _flatten_faces(faces, n_vertices):
     if isinstance(faces, np.ndarray) and faces.ndim == 2:
-        try:
-            corners = faces.astype(INDEX, casting="same_kind")
-        except TypeError:
-            raise TopologyError(f"face indices must be integers, got {faces.dtype}") from None
-        count, size = corners.shape
+        if faces.dtype.kind not in "iu":
+            raise TopologyError(f"face indices must be integers, got {faces.dtype}")
+        count, size = faces.shape
+        if faces.dtype.kind == "u" and faces.size and faces.max() > INT64_MAX:
+            bad = int(np.argmax(faces.reshape(-1) > INT64_MAX))
+            raise TopologyError(f"face {bad // size} uses vertex {faces.reshape(-1)[bad]}, "
+                                f"out of range for {n_vertices} vertices")
+        corners = faces.astype(INDEX)
         offsets = np.arange(count + 1, dtype=INDEX) * size
         return offsets, corners.reshape(-1)
+    if isinstance(faces, (str, bytes, dict)) or not hasattr(faces, "__iter__"):
+        raise TopologyError(f"faces must be a list of vertex index sequences or an (F, k) "
+                            f"array, got {short(faces)}")
     sizes, flat = [], []
     for f, face in enumerate(faces):
+        if isinstance(face, (str, bytes, dict)):
+            raise TopologyError(f"face {f} is not a sequence of vertex indices")
         try:
             face = list(face)
         except TypeError:
@@ -258,7 +330,11 @@ def _flatten_faces(faces):
     for i, value in enumerate(flat):
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
             face = int(np.searchsorted(np.cumsum(sizes), i, side="right"))
-            raise TopologyError(f"face {face} has a non-integer vertex index {value!r}")
+            raise TopologyError(f"face {face} has a non-integer vertex index {short(value)}")
+        if not INT64_MIN <= value <= INT64_MAX:
+            face = int(np.searchsorted(np.cumsum(sizes), i, side="right"))
+            raise TopologyError(f"face {face} uses vertex {value}, out of range for "
+                                f"{n_vertices} vertices")
     offsets = np.zeros(len(sizes) + 1, dtype=INDEX)
     np.cumsum(sizes, out=offsets[1:])
     return offsets, np.array(flat, dtype=INDEX)
@@ -268,6 +344,9 @@ def _check_faces(face_offsets, corner_verts, n_vertices):
     """Corner counts, index range and repeated vertices, all before any big allocation."""
     if face_offsets.ndim != 1 or len(face_offsets) == 0 or face_offsets[0] != 0:
         raise TopologyError("face_offsets must start at 0 and have F + 1 entries")
+    if corner_verts.ndim != 1:
+        raise TopologyError(f"corner_verts must be one index per corner (C,), got shape "
+                            f"{corner_verts.shape}")
     sizes = np.diff(face_offsets)
     if len(sizes) and sizes.min() < 3:
         f = int(np.argmin(sizes))
@@ -309,13 +388,32 @@ def _check_repeated_vertices(face_offsets, corner_verts, sizes, size, uniform):
                             f"more than once")
 
 
+def _check_edges(face_offsets, corner_verts, edges, corner_edges, n_vertices):
+    """Given edges (E, 2) and corner edges (C,) must be the faces' own: corner c's
+    edge joins its vertex and the next corner's."""
+    if edges.ndim != 2 or edges.shape[1:] != (2,) or corner_edges.shape != corner_verts.shape:
+        raise TopologyError(f"edges must be (E, 2) and corner_edges (C,) = "
+                            f"{corner_verts.shape}, got {edges.shape} and {corner_edges.shape}")
+    if len(corner_edges) and (corner_edges.min() < 0 or corner_edges.max() >= len(edges)):
+        raise TopologyError(f"corner_edges must be in 0..{len(edges) - 1}")
+    if len(edges) and (edges.min() < 0 or edges.max() >= n_vertices):
+        raise TopologyError(f"edges must join vertices in 0..{n_vertices - 1}")
+    ends = np.sort(np.stack([corner_verts, corner_verts[next_corner(face_offsets)]], 1), 1)
+    wrong = np.flatnonzero((np.sort(edges[corner_edges], axis=1) != ends).any(axis=1))
+    if len(wrong):
+        c = int(wrong[0])
+        raise TopologyError(f"corner {c}'s edge {corner_edges[c]} does not join vertices "
+                            f"{ends[c, 0]} and {ends[c, 1]}")
+
+
 def _crease_array(values, count, kind):
     if values is None:
         return np.zeros(count, dtype=REAL)
-    array = np.array(values, dtype=REAL).reshape(-1)
+    array = real_array(values, f"{kind} creases", GeometryError).reshape(-1)
     if len(array) != count:
+        elements = "vertices" if kind == "vertex" else f"{kind}s"
         raise GeometryError(f"{kind} creases have {len(array)} values, the mesh has "
-                            f"{count} {kind}s")
+                            f"{count} {elements}")
     _check_crease_values(array, None, kind)
     return array
 
@@ -324,8 +422,11 @@ def _vertex_values(spec, count):
     if isinstance(spec, dict):
         out = np.zeros(count, dtype=REAL)
         if spec:
-            index = np.array(list(spec.keys()), dtype=INDEX)
-            values = np.array(list(spec.values()), dtype=REAL)
+            index = index_array(list(spec.keys()), "vertex_creases keys", GeometryError)
+            values = real_array(list(spec.values()), "vertex_creases values", GeometryError)
+            if index.ndim != 1 or values.shape != index.shape:
+                raise GeometryError(f"vertex_creases must be {{vertex: crease}}, got "
+                                    f"{short(spec)}")
             bad = np.flatnonzero((index < 0) | (index >= count))
             if len(bad):
                 raise TopologyError(f"vertex_creases names vertex {index[bad[0]]}, "

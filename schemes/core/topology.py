@@ -19,7 +19,7 @@ class Topology:
     """Adjacency of a polygon mesh, all arrays indexed as in PolyMesh."""
 
     def __init__(self, n_vertices, face_offsets, corner_verts, edges, corner_edges,
-                 *, check=True):
+                 *, check=True, loose_edges=False):
         self.n_vertices = int(n_vertices)
         self.face_offsets = face_offsets
         self.corner_verts = corner_verts
@@ -27,14 +27,16 @@ class Topology:
         self.corner_edges = corner_edges
         self.face_sizes = np.diff(face_offsets)
         if check:
-            self._check_edges()
+            self._check_edges(loose_edges)
             self._check_orientation()
             self._check_vertex_fans()
 
     @classmethod
-    def of_mesh(cls, mesh, check=True):
+    def of_mesh(cls, mesh, check=True, loose_edges=False):
+        """``check``: refuse what cannot be subdivided; ``loose_edges=True`` allows
+        edges of no face (a Blender mesh's wire edges), which stay as they are."""
         return cls(mesh.n_vertices, mesh.face_offsets, mesh.corner_verts,
-                   mesh.edges, mesh.corner_edges, check=check)
+                   mesh.edges, mesh.corner_edges, check=check, loose_edges=loose_edges)
 
     # ---------------------------------------------------------------- sizes
     @property
@@ -155,14 +157,14 @@ class Topology:
         return bool(len(self.face_sizes)) and bool((self.face_sizes == size).all())
 
     # ----------------------------------------------------------- internals
-    def _check_edges(self):
+    def _check_edges(self, loose_edges=False):
         if self.n_edges and self.edge_face_count.max() > 2:
             e = int(np.argmax(self.edge_face_count))
             a, b = self.edges[e]
             raise TopologyError(f"edge ({a}, {b}) has {self.edge_face_count[e]} faces; "
                                 f"non-manifold edges cannot be subdivided")
         bad = np.flatnonzero(self.edge_face_count == 0)
-        if len(bad):
+        if len(bad) and not loose_edges:
             a, b = self.edges[bad[0]]
             raise TopologyError(f"edge ({a}, {b}) belongs to no face")
 

@@ -1,0 +1,114 @@
+"""Argument checks shared by every layer: whole numbers, index arrays, number arrays.
+
+Each refuses with the error class its caller names (a ``SubdivisionError``),
+naming the argument and the value, so that hostile input never reaches NumPy
+as something it would truncate (0.7 -> 0), wrap (2**63 + 5 -> negative) or
+fail on with its own exception.  Option checks (levels, budgets, booleans,
+modes) are one layer up, in ``rules/options.py``.
+"""
+
+import numbers
+
+import numpy as np
+
+from .errors import OptionError
+
+INT64_MIN, INT64_MAX = -2 ** 63, 2 ** 63 - 1
+
+
+def short(value, limit=60):
+    """``repr(value)`` cut to ``limit`` characters, for messages."""
+    try:
+        text = repr(value)
+    except Exception:            # a hostile __repr__
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def whole_number(value, name, error=OptionError):
+    """``value`` as an int: a Python or NumPy integer, not a bool, a float or a string."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise error(f"{name} must be a whole number, got {short(value)}")
+    return int(value)
+
+
+def index_array(values, name, error=OptionError):
+    """``values`` (any shape) as an int64 array of whole numbers.
+
+    Integer arrays and lists pass; floats pass only where every value is a
+    whole number (1.0, not 0.7 or NaN); booleans, strings and values outside
+    int64 are refused, naming the first bad value."""
+    try:
+        array = np.asarray(values)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name} must be whole numbers, got {short(values)}") from None
+    kind = array.dtype.kind
+    if kind == "i":
+        return array.astype(np.int64, copy=False)
+    if kind == "u":
+        big = array > INT64_MAX
+        if big.any():
+            raise error(f"{name} has {array[big].flat[0]}, too large for an index")
+        return array.astype(np.int64)
+    if kind == "f" and array.size:
+        bad = ~np.isfinite(array) | (array != np.round(array))
+        bad |= (array < INT64_MIN) | (array >= 2.0 ** 63)
+        if bad.any():
+            raise error(f"{name} must be whole numbers, got {array[bad].flat[0]!r}")
+        return array.astype(np.int64)
+    if kind == "f" or (kind == "O" and array.size == 0):
+        return array.astype(np.int64)
+    if kind == "O":
+        flat = array.reshape(-1)
+        for value in flat:
+            whole_number(value, name, error)
+            if not INT64_MIN <= value <= INT64_MAX:
+                raise error(f"{name} has {value}, too large for an index")
+        return flat.astype(np.int64).reshape(array.shape)
+    raise error(f"{name} must be whole numbers, got {short(values)}")
+
+
+def real_array(values, name, error=OptionError):
+    """``values`` as a float64 array; ``error`` when they are not numbers."""
+    if isinstance(values, (str, bytes)) or values is None:
+        raise error(f"{name} must be numbers, got {short(values)}")
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name} must be numbers, got {short(values)}") from None
+    return array
+
+
+def finite_rows(values, name, width=3, single=False, error=OptionError):
+    """(n, width) finite float64 rows; ``single``: exactly one row of ``width``
+    numbers, returned as (1, width)."""
+    array = real_array(values, name, error)
+    if not (array.shape == (width,) if single else
+            (array.ndim == 2 and array.shape[1] == width)):
+        want = f"{width} numbers" if single else f"an (n, {width}) array"
+        raise error(f"{name} must be {want}, got shape {array.shape}")
+    array = array.reshape(-1, width)
+    bad = first_non_finite(array)
+    if bad is not None:
+        raise error(f"{name} must be finite, got {tuple(array[bad].tolist())}")
+    return array
+
+
+def huge_exponent(values, above=500):
+    """e with max |values| < 2**e when that passes 2**``above``, else 0: scaling
+    by 2**-e is exact and keeps squares and sums of such values from
+    overflowing (coordinates near 1e308); below it nothing is scaled."""
+    largest = float(np.abs(values).max(initial=0.0)) if np.size(values) else 0.0
+    return int(np.frexp(largest)[1]) if largest > 2.0 ** above else 0
+
+
+def first_non_finite(array):
+    """Index (into the first axis) of the first row with a NaN or infinity, or None."""
+    rows = np.asarray(array).reshape(len(array), -1) if len(array) else np.zeros((0, 1))
+    bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
+    return int(bad[0]) if len(bad) else None
+
+
+__all__ = ["whole_number", "index_array", "real_array", "finite_rows", "first_non_finite",
+           "huge_exponent", "short",
+           "INT64_MIN", "INT64_MAX"]
