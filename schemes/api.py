@@ -7,11 +7,9 @@ request, so the refiner itself never needs the evaluator.
 
 import numpy as np
 
-from .core.errors import OptionError
-from .core.mesh import PolyMesh
 from .core.metrics import vertex_normals
-from .refiner.refiner import Refiner
-from .rules.options import DEFAULT_UV_SMOOTH
+from .refiner.refiner import Refiner, check_finite_result
+from .rules.options import DEFAULT_UV_SMOOTH, check_bool, check_mesh
 from .surface.evaluate import SCHEMES, LimitEvaluator
 
 
@@ -31,8 +29,8 @@ def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
     says which was used.  The result carries its creases, so subdividing it
     again continues the same surface.
     """
-    if not isinstance(mesh, PolyMesh):
-        raise OptionError(f"subdivide() needs a PolyMesh, got {type(mesh).__name__}")
+    check_mesh(mesh, "subdivide")
+    limit_normals = check_bool(limit_normals, "limit_normals")
     refiner = Refiner(mesh, scheme, levels, boundary=boundary, limit=limit,
                       use_creases=use_creases, max_faces=max_faces, uv_smooth=uv_smooth,
                       **scheme_options)
@@ -42,8 +40,8 @@ def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
         return out
     result = refiner.result()
     if limit_normals:
-        result.point_attributes["limit_normal"] = _limit_normals(
-            mesh, refiner, result, boundary, use_creases, scheme_options)
+        result.point_attributes["limit_normal"] = check_finite_result(_limit_normals(
+            mesh, refiner, result, boundary, use_creases, scheme_options), mesh.positions)
     return result
 
 

@@ -16,6 +16,7 @@ from ..core.stencil import Stencil
 from ..refinement.level import Level
 from ..refinement.local_limit import exact_limit_stencil
 from ..rules import sharpness as sh
+from ..rules.options import check_bool
 
 AS_IS, TRIANGULATE, QUADRANGULATE = "as_is", "triangulate", "quadrangulate"
 
@@ -34,7 +35,11 @@ class Scheme:
             allowed = ", ".join(self.options) or "none"
             raise OptionError(f"{self.name} has no option {unknown[0]!r} "
                               f"(its options: {allowed})")
-        return {**self.options, **options}
+        options = {**self.options, **options}
+        for name, default in self.options.items():     # every on/off option alike
+            if isinstance(default, bool):
+                options[name] = check_bool(options[name], name)
+        return options
 
     def preparation(self, mesh, options):
         """What ``mesh`` becomes before it is refined: ``AS_IS``, ``TRIANGULATE``
@@ -100,7 +105,7 @@ class QuadSplitScheme(Scheme):
     A subclass gives ``refine_level(topology, edge_s, vertex_s, options)``."""
     face_varying = True
 
-    def predict_faces(self, topology, levels, options):
+    def predict_faces(self, topology, levels, options, budget=None):
         return topology.n_corners * 4 ** (levels - 1) if levels else topology.n_faces
 
 
@@ -121,5 +126,5 @@ class OneToFourScheme(TriangleScheme):
     ``refine_level``."""
     face_varying = True
 
-    def predict_faces(self, topology, levels, options):
+    def predict_faces(self, topology, levels, options, budget=None):
         return topology.n_faces * 4 ** levels

@@ -16,12 +16,11 @@ Design notes: docs/butterfly.md.
 
 import numpy as np
 
-from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement.splits import triangle_split
 from ..rules.four_point import SHARP, four_point_entries
-from ..rules.options import check_tension
+from ..rules.options import check_choice, check_tension
 from .base import Interpolating, OneToFourScheme
 
 VARIANTS = ("modified", "classic")
@@ -36,9 +35,7 @@ class ButterflyScheme(Interpolating, OneToFourScheme):
     def check_options(self, options):
         options = super().check_options(options)
         w = check_tension(options["tension"], *TENSION_RANGE, "0 is the classic 8-point rule")
-        if options["variant"] not in VARIANTS:
-            raise OptionError(f"variant must be one of {VARIANTS}, "
-                              f"got {options['variant']!r}")
+        check_choice(options["variant"], "variant", VARIANTS)
         return {**options, "tension": w}
 
     def refine_level(self, topology, edge_s, vertex_s, options):

@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 
-from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement.splits import quad_split
@@ -37,9 +36,6 @@ class KobbeltScheme(Interpolating, QuadSplitScheme):
     def check_options(self, options):
         options = super().check_options(options)
         w = check_tension(options["tension"], *TENSION_RANGE, "1/16 is the cubic 4-point rule")
-        if not isinstance(options["quadrangulate"], (bool, np.bool_)):
-            raise OptionError(f"quadrangulate must be True or False, "
-                              f"got {options['quadrangulate']!r}")
         return {**options, "tension": w}
 
     def preparation(self, mesh, options):

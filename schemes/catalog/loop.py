@@ -8,12 +8,12 @@ Hoppe et al. 1994 rules as OpenSubdiv implements them, through the shared
 
 import numpy as np
 
-from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement.local_limit import exact_limit_stencil
 from ..refinement.splits import triangle_split
 from ..rules import sharpness as sh
+from ..rules.options import check_choice
 from .base import OneToFourScheme
 
 
@@ -39,9 +39,7 @@ class LoopScheme(OneToFourScheme):
 
     def check_options(self, options):
         options = super().check_options(options)
-        if options["beta"] not in BETAS:
-            raise OptionError(f"beta must be one of {tuple(BETAS)}, "
-                              f"got {options['beta']!r}")
+        check_choice(options["beta"], "beta", BETAS)
         return options
 
     def refine_level(self, topology, edge_s, vertex_s, options):

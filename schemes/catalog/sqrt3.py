@@ -38,7 +38,7 @@ class Sqrt3SplitScheme(TriangleScheme):
     """Schemes on the √3 split with its generation parity (docs/sqrt3.md); a
     subclass gives ``point_parts``, the stencil of the child points."""
 
-    def predict_faces(self, topology, levels, options):
+    def predict_faces(self, topology, levels, options, budget=None):
         return topology.n_faces * 3 ** levels
 
     def base_level(self, mesh, topology, use_creases, options):

@@ -165,6 +165,9 @@ def with_absent(values, apply, copies):
 
 def _copy_rows(steps, n_base):
     """Rows of the composed stencil that copy exactly one parent entry."""
+    if not steps:                        # no level (a Refiner of 0 levels): every row
+        rows = np.arange(n_base, dtype=INDEX)
+        return rows, rows
     stencil = compose_levels(steps).coalesced()
     rows, cols, weights = stencil.rows, stencil.cols, stencil.weights
     count = np.bincount(rows, minlength=stencil.n_rows)

@@ -1,10 +1,15 @@
 """How many faces a request makes, without refining: for confirmations and UIs."""
 
 from ..catalog import get_scheme
-from ..core.errors import OptionError
 from ..core.topology import Topology
-from ..rules.options import check_levels
+from ..rules.options import (check_bool, check_boundary, check_levels, check_mesh,
+                             check_uv_smooth)
 from .refiner import prepare
+
+# subdivide()'s keywords that do not change the face count, and their checks
+_COUNT_FREE = {"boundary": check_boundary, "uv_smooth": check_uv_smooth,
+               "limit": lambda value: check_bool(value, "limit"),
+               "use_creases": lambda value: check_bool(value, "use_creases")}
 
 
 def predict_faces(mesh, scheme, levels, **options):
@@ -13,16 +18,17 @@ def predict_faces(mesh, scheme, levels, **options):
     Runs the scheme's own input preparation and checks (so a refused mesh
     raises the same error ``subdivide`` would) and its ``predict_faces``, which
     is exact for the primal schemes and an upper bound for the dual ones
-    without creases (see their ``predict_faces``)."""
+    without creases (see their ``predict_faces``; over the face budget it may
+    be a lower bound)."""
+    check_mesh(mesh, "predict_faces").validate()
     scheme = get_scheme(scheme)
     levels = check_levels(levels)
-    options = {k: v for k, v in options.items()
-               if k not in ("boundary", "limit", "use_creases", "uv_smooth")}
-    options = scheme.check_options(options)
+    for key, check in _COUNT_FREE.items():
+        if key in options:
+            check(options[key])
+    options = scheme.check_options({k: v for k, v in options.items() if k not in _COUNT_FREE})
     if levels == 0:
         return mesh.n_faces
-    if not hasattr(mesh, "n_faces"):
-        raise OptionError(f"predict_faces() needs a PolyMesh, got {type(mesh).__name__}")
     prepared = prepare(mesh, scheme, options).mesh
     topology = Topology.of_mesh(prepared)
     scheme.check_input(prepared, topology, options)

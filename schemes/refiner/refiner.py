@@ -19,15 +19,16 @@ import numpy as np
 
 from ..catalog import get_scheme
 from ..catalog.base import QUADRANGULATE, TRIANGULATE
-from ..core.errors import BudgetError, OptionError
+from ..core.checks import huge_exponent, real_array
+from ..core.errors import BudgetError, GeometryError, OptionError
 from ..core.mesh import INDEX, REAL, PolyMesh, take_or_zero
 from ..core.stencil import compose_levels
 from ..core.topology import Topology
 from ..refinement.fvar import FVarRefinement, uv_groups
 from ..refinement.triangulate import triangulate
 from ..rules import sharpness as sh
-from ..rules.options import (DEFAULT_UV_SMOOTH, check_boundary, check_levels,
-                             check_uv_smooth, get_face_budget)
+from ..rules.options import (DEFAULT_UV_SMOOTH, check_bool, check_boundary, check_levels,
+                             check_mesh, check_uv_smooth, count_text, face_budget)
 from .carry import carry_corners, carry_points
 
 
@@ -74,24 +75,27 @@ class Refiner:
 
     def __init__(self, mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
                  use_creases=True, max_faces=None, uv_smooth=DEFAULT_UV_SMOOTH, **options):
+        check_mesh(mesh, "Refiner").validate()
         self.scheme = get_scheme(scheme)
         self.levels = check_levels(levels)
         self.boundary = check_boundary(boundary)
-        self.limit = bool(limit)
+        self.limit = check_bool(limit, "limit")
+        use_creases = check_bool(use_creases, "use_creases")
         self.uv_smooth = check_uv_smooth(uv_smooth)
         self.options = self.scheme.check_options(options)
-        budget = get_face_budget() if max_faces is None else int(max_faces)
+        budget = face_budget(max_faces)
         self.cage, self.base_vertices = mesh, mesh.n_vertices
         self.prepared = prepare(mesh, self.scheme, self.options)
         mesh, self.prepare_step = self.prepared.mesh, self.prepared.step
         self.mesh = mesh                     # what is refined (e.g. triangulated for Loop)
         topology = Topology.of_mesh(mesh)
         self.scheme.check_input(mesh, topology, self.options)
-        predicted = self.scheme.predict_faces(topology, self.levels, self.options)
+        predicted = self.scheme.predict_faces(topology, self.levels, self.options,
+                                              budget=budget)
         if predicted > budget:
             raise BudgetError(f"{self.scheme.name} at {self.levels} levels would make "
-                              f"{predicted:,} faces, over the budget of {budget:,}; "
-                              f"lower the levels or raise the budget")
+                              f"{count_text(predicted)} faces, over the budget of "
+                              f"{count_text(budget)}; lower the levels or raise the budget")
         level = self.scheme.base_level(mesh, topology, use_creases, self.options)
         self.steps, self.corner_steps, self.parent_levels = [], [], []
         for _ in range(self.levels):
@@ -119,10 +123,16 @@ class Refiner:
 
         ``limit=False`` stops at the last level even if the refiner pushes to the
         limit; the default follows the refiner's own ``limit``."""
-        values = np.asarray(values, dtype=REAL)
-        if values.shape[0] != self.base_vertices:
-            raise OptionError(f"expected {self.base_vertices} values, got {values.shape[0]}")
+        values = real_array(values, "the values to evaluate")
+        if values.ndim == 0 or values.shape[0] != self.base_vertices:
+            got = values.shape[0] if values.ndim else f"a single number {values}"
+            raise OptionError(f"expected {self.base_vertices} values, got {got} (one row per "
+                              f"cage vertex)")
+        if limit is not None:
+            check_bool(limit, "limit")
         shape = values.shape[1:]
+        if int(np.prod(shape)) == 0:                     # (N, 0): nothing to carry
+            return np.zeros((self.level.topology.n_vertices,) + shape)
         columns = np.ascontiguousarray(values.reshape(len(values), int(np.prod(shape))).T)
         if self.prepare_step is not None:
             columns = self.prepare_step.apply_columns(columns)
@@ -142,6 +152,7 @@ class Refiner:
                                                         self.options)
         positions = self.cage.positions if positions is None else positions
         at_level = self.evaluate(positions, limit=False)
+        at_level = np.ldexp(at_level, -huge_exponent(at_level))   # (no overflow near 1e308)
         t1, t2 = (t.apply(at_level) for t in self._tangents)
         normals = np.cross(t1, t2)
         length = np.linalg.norm(normals, axis=1, keepdims=True)
@@ -194,7 +205,9 @@ class Refiner:
         ``positions`` are the cage's (default: the cage the refiner was built on)."""
         cage, mesh = self.cage, self.mesh
         if positions is None:
-            positions = self.evaluate(cage.positions)
+            with np.errstate(over="ignore", invalid="ignore"):     # reported just below
+                positions = self.evaluate(cage.positions)
+            positions = check_finite_result(positions, cage.positions)
         level, topology = self.level, self.level.topology
         edge_creases = sh.sharpness_to_crease(level.edge_s)
         carried = sh.carried_vertex_sharpness(level.vertex_s, topology.edges,
@@ -217,4 +230,15 @@ class Refiner:
         return out
 
 
-__all__ = ["Refiner", "Prepared", "prepare", "quadrangulate"]
+def check_finite_result(result, source):
+    """``result`` when it is finite; a GeometryError saying that the finite
+    ``source`` is too large (its weighted sums overflow float64) otherwise."""
+    if np.isfinite(result).all():
+        return result
+    largest = float(np.abs(source).max()) if np.size(source) else 0.0
+    raise GeometryError(f"the input's coordinates are too large to subdivide (largest "
+                        f"magnitude {largest:.3g}): the weighted sums overflow float64; "
+                        f"scale the mesh down")
+
+
+__all__ = ["Refiner", "Prepared", "prepare", "quadrangulate", "check_finite_result"]
