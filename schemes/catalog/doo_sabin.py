@@ -16,14 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement import dual
 from ..refinement.level import Level
 from ..refinement.splits import Split
 from ..rules import sharpness as sh
-from ..rules.options import get_face_budget
+from ..rules.options import check_choice, get_face_budget
 from .base import Scheme
 
 WEIGHTS = ("doo_sabin", "catmull_clark")
@@ -56,8 +55,7 @@ class DooSabinScheme(Scheme):
 
     def check_options(self, options):
         options = super().check_options(options)
-        if options["weights"] not in WEIGHTS:
-            raise OptionError(f"weights must be one of {WEIGHTS}, got {options['weights']!r}")
+        check_choice(options["weights"], "weights", WEIGHTS)
         return options
 
     def check_input(self, mesh, topology, options):
@@ -67,32 +65,36 @@ class DooSabinScheme(Scheme):
                                                    mesh.vertex_creases, True)
 
     def predict_faces(self, topology, levels, options, base=None,
-                      boundary="edge_and_corner"):
+                      boundary="edge_and_corner", budget=None):
         """The exact face count for ``base`` sharpness (default: the input's creases,
-        kept by ``check_input``) and ``boundary``.
+        kept by ``check_input``) and ``boundary``, or a lower bound over ``budget``
+        (default: the face budget).
 
         The Refiner passes neither ``use_creases`` nor the boundary mode, and the
         count depends on both (creases split E-faces and rings; corners pinned by
         ``edge_and_corner`` add a face per level from the second on), so by
         default it counts with creases and corners pinned: exact for the
         default ``use_creases=True`` with ``edge_and_corner`` or no corners, an
-        upper bound otherwise.  It first checks a lower bound from counts alone
-        (without creases); when that already exceeds the face budget it is
-        returned without refining.  Otherwise the topology (no stencils) of
-        levels 1 .. L-1 is refined and level L's faces counted from it.
+        upper bound otherwise.  Before each level it checks a lower bound from
+        counts alone (without creases); when that exceeds the budget it is
+        returned without refining further.  Otherwise the topology (no
+        stencils) of levels 1 .. L-1 is refined and level L's faces counted from it.
         """
         stashed = options.pop(STASH, None)
         if levels == 0:
             return topology.n_faces
+        budget = get_face_budget() if budget is None else budget
         base = base if base is not None else stashed
-        lower = smooth_lower_bound(topology, levels)
-        if lower > get_face_budget():
-            return lower
         edge_s, vertex_s = base if base is not None else (np.zeros(topology.n_edges),
                                                           np.zeros(topology.n_vertices))
         level = Level(topology, edge_s, vertex_s)
-        for _ in range(levels - 1):
+        for done in range(levels):
+            lower = smooth_lower_bound(level.topology, levels - done, budget)
+            if lower > budget or done == levels - 1:
+                break
             level = self.refine_topology(level, boundary)[0]
+        if lower > budget:
+            return lower
         return count_faces(level.topology, self.features(level, boundary))
 
     def features(self, level, boundary):
@@ -433,10 +435,11 @@ def count_faces(topology, features):
                                      features.count[vertices]))
 
 
-def smooth_lower_bound(topology, levels):
+def smooth_lower_bound(topology, levels, budget=None):
     """Faces after ``levels`` steps with every crease ignored (a lower bound): the
     smooth counts (V, E, F, C) -> (C, C + 2E, F + E + V - d, 2C + 4E - 2d), d the
-    interior vertices of two faces (their V-face is left out; none after a step)."""
+    interior vertices of two faces (their V-face is left out; none after a step).
+    Stops early once over ``budget`` (faces never decrease from one step to the next)."""
     interior = ~np.isin(np.arange(topology.n_vertices),
                         topology.edges[topology.boundary_edges].reshape(-1))
     d = int(((topology.vertex_face_count == 2) & interior).sum())
@@ -444,4 +447,6 @@ def smooth_lower_bound(topology, levels):
     e, f, c = topology.n_edges, topology.n_faces, topology.n_corners
     for _ in range(levels):
         v, e, f, c, d = c, c + 2 * e, f + e + v - d, 2 * c + 4 * e - 2 * d, 0
+        if budget is not None and f > budget:
+            break
     return f

@@ -55,22 +55,27 @@ class MidEdgeScheme(Scheme):
         options[STASH] = (*base_sharpness(mesh, topology, True, stars), step)
 
     def predict_faces(self, topology, levels, options, base=None,
-                      boundary="edge_and_corner"):
+                      boundary="edge_and_corner", budget=None):
         """Exact for ``base`` = (edge sharpness, vertex sharpness, step) (default:
-        the input's, kept by ``check_input``) and ``boundary``; see
-        ``DooSabinScheme.predict_faces`` for what the default assumes."""
+        the input's, kept by ``check_input``) and ``boundary``, or a lower bound
+        over ``budget``; see ``DooSabinScheme.predict_faces`` for what the
+        default assumes."""
         stashed = options.pop(STASH, None)
         if levels == 0:
             return topology.n_faces
+        budget = get_face_budget() if budget is None else budget
         base = base if base is not None else stashed
-        lower = smooth_lower_bound(topology, levels)
-        if lower > get_face_budget():
-            return lower
         if base is None:
             base = (np.zeros(topology.n_edges), np.zeros(topology.n_vertices), 0)
         level = Level(topology, base[0], base[1], metadata={STEP_KEY: base[2]})
-        for _ in range(levels - 1):
+        for done in range(levels):
+            lower = max(smooth_lower_bound(level.topology, levels - done, budget),
+                        growth_lower_bound(level.topology, levels - done, budget))
+            if lower > budget or done == levels - 1:
+                break
             level = self.refine_topology(level, boundary)[0]
+        if lower > budget:
+            return lower
         features = self.features(level, boundary)
         return count_faces(level.topology, features, inserting(level))
 
@@ -377,15 +382,37 @@ def _sector_lengths(topology, features, vertices, modes, open_):
     return np.where(cut, high - low, 0)[vertices]
 
 
-def smooth_lower_bound(topology, levels):
+def smooth_lower_bound(topology, levels, budget=None):
     """Faces after ``levels`` steps from counts alone (a lower bound): every vertex of
     three or more faces gives at least one face; (F, V, V_low, E, E_b, C) ->
     (F + V - V_low, E, E_b + 3 V_low, C, 2 E_b, 2 C - 2 V_low), V_low bounding the
-    vertices of at most two faces."""
+    vertices of at most two faces.  Stops early once over ``budget``."""
     faces = topology.vertex_face_count
     f, v = topology.n_faces, int((faces > 0).sum())
     low, e = int(((faces > 0) & (faces <= 2)).sum()), topology.n_edges
     e_b, c = int(topology.boundary_edges.sum()), topology.n_corners
     for _ in range(levels):
         f, v, low, e, e_b, c = f + v - low, e, e_b + 3 * low, c, 2 * e_b, 2 * c - 2 * low
+        if budget is not None and f > budget:
+            break
     return max(f, topology.n_faces)
+
+
+def growth_lower_bound(topology, levels, budget=None):
+    """Faces after ``levels`` steps, a lower bound that grows on open meshes too
+    (where ``smooth_lower_bound``'s V_low outgrows V): with creases ignored, a
+    vertex of three or more faces, or on a boundary with two or more, gives a
+    region face; it has three or more edges, and each edge's midpoint has the
+    F-faces on its sides and that region face, so it gives one at the next step.
+    Y such vertices give Y faces and at least 3Y/2 such vertices one step on.
+    Stops early once over ``budget``."""
+    faces = topology.vertex_face_count
+    on_boundary = np.zeros(topology.n_vertices, dtype=bool)
+    on_boundary[topology.edges[topology.boundary_edges].reshape(-1)] = True
+    y = int(((faces >= 3) | (on_boundary & (faces >= 2))).sum())
+    f = topology.n_faces
+    for _ in range(levels):
+        f, y = f + y, (3 * y + 1) // 2
+        if budget is not None and f > budget:
+            break
+    return f
