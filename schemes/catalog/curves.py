@@ -15,13 +15,13 @@ Sources: the lecture's "reading the kernel"; subdivision-rules.md §8.2
 Design notes: docs/curves.md.
 """
 
-import numbers
-
 import numpy as np
 
+from ..core.checks import short, whole_number
 from ..core.errors import BudgetError, GeometryError, OptionError, TopologyError
 from ..core.mesh import INDEX, REAL
 from ..core.stencil import Stencil, compose_levels
+from ..rules.options import check_bool, check_budget, check_levels, count_text
 
 __all__ = ["subdivide_curve", "curve_stencil", "curve_stencils", "curve_point_count",
            "read_kernel", "scheme_kernel", "edge_chains", "CURVE_SCHEMES",
@@ -46,9 +46,7 @@ def get_point_budget():
 
 def set_point_budget(max_points):
     """Change the default point budget (10 million points to start with)."""
-    if int(max_points) < 1:
-        raise OptionError(f"the point budget must be positive, got {max_points}")
-    _point_budget[0] = int(max_points)
+    _point_budget[0] = check_budget(max_points, "the point budget")
 
 
 # ------------------------------------------------------------------ kernels
@@ -64,20 +62,24 @@ def scheme_kernel(scheme, tension=DEFAULT_TENSION):
 
 
 def _tension(tension):
+    if isinstance(tension, (bool, np.bool_, str, bytes)) or np.ndim(tension) != 0:
+        raise OptionError(f"the tension must be a number, got {short(tension)}")
     try:
         w = float(tension)
-    except (TypeError, ValueError):
-        raise OptionError(f"the tension must be a number, got {tension!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise OptionError(f"the tension must be a number, got {short(tension)}") from None
     if not np.isfinite(w):
         raise OptionError(f"the tension must be finite, got {tension!r}")
     return w
 
 
 def _as_kernel(kernel):
+    if isinstance(kernel, (str, bytes)):
+        raise OptionError(f"the kernel must be a list of numbers, got {short(kernel)}")
     try:
         h = np.asarray(kernel, dtype=REAL)
-    except (TypeError, ValueError):
-        raise OptionError(f"the kernel must be a list of numbers, got {kernel!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise OptionError(f"the kernel must be a list of numbers, got {short(kernel)}") from None
     if h.ndim != 1:
         raise OptionError(f"the kernel must be a flat list of numbers, got shape {h.shape}")
     if len(h) < 2:
@@ -85,9 +87,17 @@ def _as_kernel(kernel):
     bad = np.flatnonzero(~np.isfinite(h))
     if len(bad):
         raise OptionError(f"kernel tap {bad[0]} is not finite ({h[bad[0]]})")
-    if not h.sum() > 0:
+    if not _scaled(h).sum() > 0:
         raise OptionError(f"the kernel's sum must be positive, got {h.sum():g}")
     return h
+
+
+def _scaled(h):
+    """``h`` times a power of two (exact) that brings its largest tap into [0.5, 1):
+    its sums cannot overflow ([1e308] * 4) and each rule's normalised weights
+    are those of ``h`` itself."""
+    largest = float(np.abs(h).max()) if len(h) else 0.0
+    return np.ldexp(h, -np.frexp(largest)[1]) if largest > 0 else h
 
 
 def read_kernel(kernel):
@@ -99,7 +109,8 @@ def read_kernel(kernel):
     number (two points per edge).  Each rule's weights sum to 1; zero taps
     are dropped.  Raises OptionError for a kernel that cannot be read.
     """
-    h = _as_kernel(kernel)
+    given = _as_kernel(kernel)
+    h = _scaled(given)
     length = len(h)
     shifts = (0.0, 0.5) if length % 2 else (0.25, 0.75)
     taps = np.arange(length)
@@ -116,7 +127,7 @@ def read_kernel(kernel):
             name = f"rule for the point at {'1/4' if shift == 0.25 else '3/4'} of each edge"
         if not total > 0:
             raise OptionError(
-                f"kernel {h.tolist()}: the taps of its {name} "
+                f"kernel {given.tolist()}: the taps of its {name} "
                 f"(taps {mine.tolist()}) sum to {total:g}; each rule needs a positive sum")
         keep = weights != 0
         offsets = ((twice_centre - mine[keep]) // 2).astype(INDEX)
@@ -125,14 +136,6 @@ def read_kernel(kernel):
 
 
 # ------------------------------------------------------------------ counts
-def _checked_levels(levels):
-    if isinstance(levels, bool) or not isinstance(levels, numbers.Integral):
-        raise OptionError(f"levels must be a whole number, got {levels!r}")
-    if levels < 0:
-        raise OptionError(f"levels must be 0 or more, got {levels}")
-    return int(levels)
-
-
 def _count(n, levels, closed, odd):
     if closed or not odd:
         return n * 2 ** levels
@@ -154,7 +157,8 @@ def _resolve(scheme, kernel, tension):
 def curve_point_count(n_points, levels=1, *, closed=False, scheme=None, kernel=None):
     """How many points ``subdivide_curve`` returns for a curve of n_points."""
     h = _resolve(scheme, kernel, DEFAULT_TENSION)
-    return _count(int(n_points), _checked_levels(levels), closed, len(h) % 2 == 1)
+    n_points = whole_number(n_points, "n_points")
+    return _count(n_points, check_levels(levels), check_bool(closed, "closed"), len(h) % 2 == 1)
 
 
 # ------------------------------------------------------------------ stencils
@@ -218,19 +222,21 @@ def _level_stencil(n, closed, rules):
 
 def _prepare(n, scheme, levels, closed, kernel, tension, max_points):
     h = _resolve(scheme, kernel, tension)
-    levels = _checked_levels(levels)
+    levels = check_levels(levels)
+    closed = check_bool(closed, "closed")
     rules = read_kernel(h)
     minimum = _minimum_points(closed)
     if n < minimum:
         kind = "a closed" if closed else "an open"
         raise GeometryError(f"{kind} curve needs at least {minimum} points, got {n}")
-    budget = get_point_budget() if max_points is None else int(max_points)
+    budget = get_point_budget() if max_points is None else check_budget(max_points,
+                                                                        "max_points")
     predicted = _count(n, levels, closed, len(h) % 2 == 1)
     if predicted > budget:
         name = scheme if scheme is not None else f"kernel {h.tolist()}"
-        raise BudgetError(f"{name} at {levels} levels would make {predicted:,} points "
-                          f"from {n:,}, over the point budget of {budget:,}; "
-                          f"lower the levels or raise the budget")
+        raise BudgetError(f"{name} at {levels} levels would make {count_text(predicted)} "
+                          f"points from {n:,}, over the point budget of "
+                          f"{count_text(budget)}; lower the levels or raise the budget")
     return rules, levels
 
 
@@ -238,9 +244,9 @@ def curve_stencils(n_points, scheme=None, levels=1, *, closed=False, kernel=None
                    tension=DEFAULT_TENSION, max_points=None):
     """One ``Stencil`` per level for a curve of n_points (validated as in
     ``subdivide_curve``)."""
-    rules, levels = _prepare(int(n_points), scheme, levels, closed, kernel, tension,
-                             max_points)
-    steps, n = [], int(n_points)
+    n_points = whole_number(n_points, "n_points")
+    rules, levels = _prepare(n_points, scheme, levels, closed, kernel, tension, max_points)
+    steps, n = [], n_points
     for _ in range(levels):
         steps.append(_level_stencil(n, closed, rules))
         n = steps[-1].n_rows
@@ -256,14 +262,17 @@ def curve_stencil(n_points, scheme=None, levels=1, *, closed=False, kernel=None,
     """
     steps = curve_stencils(n_points, scheme, levels, closed=closed, kernel=kernel,
                            tension=tension, max_points=max_points)
-    return compose_levels(steps) if steps else Stencil.identity(int(n_points))
+    return compose_levels(steps) if steps else Stencil.identity(whole_number(n_points,
+                                                                                 "n_points"))
 
 
 # ------------------------------------------------------------------ entry point
 def _as_points(points):
+    if isinstance(points, (str, bytes)) or points is None:
+        raise GeometryError("curve points must be an (N, d) array of numbers")
     try:
         array = np.array(points, dtype=REAL)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise GeometryError("curve points must be an (N, d) array of numbers") from None
     if array.ndim != 2 or array.shape[1] < 1:
         raise GeometryError(f"curve points must be an (N, d) array with d >= 1, got shape "
