@@ -56,6 +56,7 @@ def uv_groups(topology, uv, limit=UV_CONNECT_LIMIT):
         lead = remaining[first][np.cumsum(first) - 1]
         same = (np.abs(uv32[remaining] - uv32[lead]) < limit32).all(axis=1)
         same &= winding[remaining] == winding[lead]
+        same |= first           # a lead is in its own group (even a NaN one): each round ends some
         group[remaining[same]] = lead[same]
         remaining = remaining[~same]
     return group

@@ -10,6 +10,8 @@ edge data its edge, with new edges getting zero/False.
 
 import numpy as np
 
+from ..core.checks import huge_exponent
+
 from ..core.mesh import INDEX, PolyMesh, build_edges, edge_keys, take_or_zero
 
 
@@ -70,6 +72,7 @@ def _split_quads(mesh, quad):
     is already an edge of the mesh (it would make a doubled triangle): (F, 2, 3)."""
     verts = mesh.corner_verts[quad]
     p = mesh.positions[verts]
+    p = np.ldexp(p, -huge_exponent(p))    # lengths near 1e308 overflow: compare them scaled
     d02 = np.linalg.norm(p[:, 0] - p[:, 2], axis=1)
     d13 = np.linalg.norm(p[:, 1] - p[:, 3], axis=1)
     taken02 = mesh.edge_index(verts[:, [0, 2]]) >= 0
