@@ -20,6 +20,8 @@ import numpy as np
 from ..catalog import get_scheme
 from ..core.mesh import INDEX, PolyMesh
 from ..core.topology import Topology
+from .eigen import (NULL_SPACE_SIZE, clusters_of, eigen_span, inverse_iteration, null_space,
+                    projector)
 
 _EIGEN_CACHE = {}
 _CACHE_STATS = {"builds": 0, "hits": 0}
@@ -429,14 +431,29 @@ class Eigenstructure:
         picks = {b: s[rules.gather(ct, first(b), rules.regular)[0]]
                  for b in range(1, rules.children)}
         self.n, self.a = n, a
-        lam = np.linalg.eigvals(a)
-        lam = lam[np.argsort(-np.abs(lam), kind="stable")]
-        clusters = _clusters(lam)
+        # above NULL_SPACE_SIZE control points: one eig(), not an SVD per eigenvalue
+        # (eigen.py; a 400-gon's centre took minutes)
+        if k > NULL_SPACE_SIZE:
+            lam, vectors_of = np.linalg.eig(a)
+        else:
+            lam, vectors_of = np.linalg.eigvals(a), None
+        order = np.argsort(-np.abs(lam), kind="stable")
+        lam = lam[order]
+        clusters = clusters_of(lam)
         self.diagonal = np.abs(lam.imag).max() < 1e-10
         vectors = []
         if self.diagonal:
+            start, scale = 0, float(np.abs(a).max())
             for mu, count in clusters:
-                null = _null_space(a - mu * np.eye(k))
+                null = None
+                if vectors_of is not None:
+                    residual = lambda u, mu=mu: a @ u - mu * u  # noqa: E731
+                    null = eigen_span(residual, vectors_of[:, order[start:start + count]].real,
+                                      scale)
+                    if null is None:     # eig()'s vectors of a multiple eigenvalue can be
+                        null = eigen_span(residual, inverse_iteration(a, mu, count), scale)
+                null = null_space(a - mu * np.eye(k)) if null is None else null
+                start += count
                 self.diagonal &= null.shape[1] == count
                 vectors.append(null)
         mu1 = clusters[1][0]
@@ -455,8 +472,8 @@ class Eigenstructure:
             self.vinv = np.eye(k)
             self.error = 0.0
             self.phi = dict(picks)
-            self.dominant_projector = _projector(a, 1.0)
-            self.subdominant_projector = _projector(a, mu1)
+            self.dominant_projector = projector(a, 1.0)
+            self.subdominant_projector = projector(a, mu1)
             self._powers = {}
         if self.error > 1e-9:
             raise ArithmeticError(f"{rules.scheme} valence {n}: eigen-decomposition "
@@ -474,30 +491,6 @@ class Eigenstructure:
                 self._powers[level] = np.linalg.matrix_power(self.a, int(level))
             out[pick] = np.einsum("ik,nkd->nid", self._powers[level], coeffs[pick])
         return out
-
-
-def _clusters(lam, tol=1e-7):
-    """[(value, multiplicity)] of real eigenvalues sorted by decreasing size."""
-    out = []
-    for value in lam.real:
-        if out and abs(out[-1][0] - value) < tol:
-            out[-1][1] += 1
-        else:
-            out.append([value, 1])
-    return [(float(v), c) for v, c in out]
-
-
-def _null_space(m, tol=1e-9):
-    _, s, vt = np.linalg.svd(m)
-    return vt[s < tol * max(1.0, s[0])].T
-
-
-def _projector(a, mu):
-    """Spectral projector onto a semisimple eigenvalue mu: R (L^T R)^-1 L^T."""
-    k = len(a)
-    right = _null_space(a - mu * np.eye(k), 1e-7)
-    left = _null_space(a.T - mu * np.eye(k), 1e-7)
-    return right @ np.linalg.solve(left.T @ right, left.T)
 
 
 def stam_weights(rules, eig, q, options=None):

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..refinement.local_limit import sub_level
 from ..rules import sharpness as sh
+from .eigen import NULL_SPACE_SIZE, eigen_span
 
 EIGEN_TOL = 1e-9     # the dominant eigenvalue must be 1 to this
 CLUSTER_TOL = 1e-6   # eigenvalues closer than this are one (a split Jordan block)
@@ -202,8 +203,11 @@ def _spectral_groups(matrix):
     CLUSTER_TOL are one eigenvalue (a Jordan block splits by ~sqrt(eps)), a
     complex pair is one real group.  Bases from the null space of
     (S - λ)^m, or (S² - 2 Re λ S + |λ|²)^m for a pair."""
-    values = np.linalg.eigvals(matrix)
-    n = len(values)
+    n = len(matrix)
+    if n > NULL_SPACE_SIZE:            # as stam.Eigenstructure: one eig(), not an SVD each
+        values, vectors = np.linalg.eig(matrix)
+    else:
+        values, vectors = np.linalg.eigvals(matrix), None
     remaining = list(np.argsort(-np.abs(values), kind="stable"))
     bases, heads = [], []
     while remaining:
@@ -212,17 +216,33 @@ def _spectral_groups(matrix):
                    or abs(values[i] - np.conj(lead)) <= CLUSTER_TOL]
         remaining = [i for i in remaining if i not in members]
         value = np.mean(values[members])
-        if abs(lead.imag) > CLUSTER_TOL:
+        pair = abs(lead.imag) > CLUSTER_TOL
+        if pair:
             value = complex(value.real, abs(np.mean(np.abs(values[members].imag))))
-            factor = matrix @ matrix - 2 * value.real * matrix + abs(value) ** 2 * np.eye(n)
             if len(members) != 2:
                 return None              # a defective complex pair: not handled
-            power = 1
         else:
             value = complex(value.real, 0.0)
-            factor, power = matrix - value.real * np.eye(n), len(members)
-        _, _, vt = np.linalg.svd(np.linalg.matrix_power(factor, power))
-        bases.append(vt[n - len(members):].T)
+        basis = None
+        if vectors is not None:          # semisimple (checked), else the SVD below
+            if pair:
+                lead_vector = vectors[:, members[:1]]
+                block = np.concatenate([lead_vector.real, lead_vector.imag], axis=1)
+                residual = lambda u, v=value: (matrix @ (matrix @ u)  # noqa: E731
+                                               - 2 * v.real * (matrix @ u) + abs(v) ** 2 * u)
+            else:
+                block = vectors[:, members].real
+                residual = lambda u, v=value.real: matrix @ u - v * u  # noqa: E731
+            basis = eigen_span(residual, block, float(np.abs(matrix).max()))
+        if basis is None:
+            if pair:
+                factor = matrix @ matrix - 2 * value.real * matrix + abs(value) ** 2 * np.eye(n)
+                power = 1
+            else:
+                factor, power = matrix - value.real * np.eye(n), len(members)
+            _, _, vt = np.linalg.svd(np.linalg.matrix_power(factor, power))
+            basis = vt[n - len(members):].T
+        bases.append(basis)
         heads.append(value)
     basis = np.concatenate(bases, axis=1)
     dual = np.linalg.inv(basis)
