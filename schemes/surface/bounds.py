@@ -21,13 +21,15 @@ import numpy as np
 from ..catalog import get_scheme
 from ..catalog.base import QuadSplitScheme
 from ..catalog.curves import curve_stencil
-from ..core.errors import OptionError
+from ..core.checks import first_non_finite, real_array
+from ..core.errors import GeometryError, OptionError
 from ..core.mesh import INDEX, REAL, PolyMesh
-from ..core.stencil import Stencil
+from ..core.stencil import LevelStencil, Stencil
 from ..core.topology import Topology
 from ..refinement.local_limit import sub_level
 from ..refinement.triangulate import triangulate
 from ..refiner.refiner import Refiner, quadrangulate
+from ..rules.options import check_mesh, check_number
 
 __all__ = ["lebesgue_constant", "expansion", "control_bounds", "limit_bounds",
            "lebesgue_samples", "nonnegative", "mesh_lebesgue_constant", "configurations", "curve_lebesgue_constant"]
@@ -41,6 +43,13 @@ PRUNE_FACTOR = 2.0      # see _keep
 MARGIN_FACTOR = 4.0
 ABSOLUTE_MARGIN = 1e-4
 NEGATIVE = -1e-12       # weights below this are negative (round-off above)
+# Rows sampled in one run (scheme, options, boundary mode) at most.  Near the
+# end of a tension range the sums keep growing and pruning keeps almost every
+# face, so the rows triple per level (butterfly at tension 0.1 never finished);
+# past this the sampling stops before the level that would pass it, and the
+# margin covers the rest.  Measured: the default options sample at most 220k
+# rows (butterfly), butterfly at tension 1/16 398k, so they never reach it.
+MAX_SAMPLED_ROWS = 420_000
 
 _cache = {}
 _mesh_cache = {}
@@ -67,6 +76,7 @@ def mesh_lebesgue_constant(mesh, scheme, *, boundary="edge_only", **options):
     for a mesh whose local configurations the fixed set may not contain
     (irregular vertices next to each other, unusual creases).  Costs a sampling
     run on the whole mesh (cached per topology, creases, boundary and options)."""
+    check_mesh(mesh, "mesh_lebesgue_constant")
     key = (_key(scheme, options), boundary, mesh.n_vertices, mesh.face_offsets.tobytes(),
            mesh.corner_verts.tobytes(), mesh.edge_creases.tobytes(),
            mesh.vertex_creases.tobytes())
@@ -90,22 +100,32 @@ def expansion(scheme, **options):
 def control_bounds(points, L):
     """(lo, hi): the axis-aligned box centre ± L * half-extent of ``points`` (n, 3)
     (the points' box expanded by (L - 1) * half-extent on each side)."""
-    points = np.asarray(points, dtype=REAL)
+    points = real_array(points, "points", GeometryError)
     if points.ndim != 2 or len(points) == 0:
         raise OptionError(f"control_bounds needs (n, d) points with n > 0, got shape "
                           f"{points.shape}")
-    L = float(L)
-    if not L >= 1.0:
-        raise OptionError(f"L must be >= 1, got {L}")
+    if first_non_finite(points) is not None:
+        raise GeometryError(f"point {first_non_finite(points)} is not finite")
+    L = check_number(L, "L", minimum=1.0)
     lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    return centre - L * half, centre + L * half
+    # halves first (exact): neither the sum nor the difference overflows
+    centre, half = lo / 2 + hi / 2, hi / 2 - lo / 2
+    with np.errstate(over="ignore"):                     # reported just below
+        lower, upper = centre - L * half, centre + L * half
+    if not (np.isfinite(lower).all() and np.isfinite(upper).all()):
+        raise GeometryError(f"the bounds overflow float64 (coordinates up to "
+                            f"{float(np.abs(points).max()):.3g}, L = {L:.4g}); scale the "
+                            f"points down")
+    return lower, upper
 
 
 def limit_bounds(mesh, scheme, **options):
     """(lo, hi) holding ``scheme``'s limit surface of ``mesh`` (and, for every
     scheme here, every vertex of every level): ``control_bounds`` of the cage
     with the scheme's ``lebesgue_constant``."""
+    check_mesh(mesh, "limit_bounds").validate()
+    if mesh.n_vertices == 0:
+        raise GeometryError("limit_bounds() needs a mesh with vertices")
     return control_bounds(mesh.positions, lebesgue_constant(scheme, **options))
 
 
@@ -316,15 +336,30 @@ def _compose(a, b, width, chunk_cells=4_000_000):
 
 
 def _faces_touching(topology, vertices):
+    """Sorted faces with a corner at ``vertices`` (a mask, not a sort: same result)."""
     mask = np.zeros(topology.n_vertices, bool)
     mask[vertices] = True
-    return np.unique(topology.corner_faces[mask[topology.corner_verts]])
+    touching = np.zeros(topology.n_faces, bool)
+    touching[topology.corner_faces[mask[topology.corner_verts]]] = True
+    return np.flatnonzero(touching)
 
 
 def _face_vertices(topology, faces):
+    """Sorted vertices of ``faces``."""
     mask = np.zeros(topology.n_faces, bool)
     mask[faces] = True
-    return np.unique(topology.corner_verts[mask[topology.corner_faces]])
+    used = np.zeros(topology.n_vertices, bool)
+    used[topology.corner_verts[mask[topology.corner_faces]]] = True
+    return np.flatnonzero(used)
+
+
+def _rows_of(step, table, rows):
+    """``step.to_stencil().take_rows(rows)`` (``table`` when it is already made),
+    coalescing only those rows: each row's entries are summed in the same order,
+    so the result is the same to the bit."""
+    if table is not None:
+        return table.take_rows(rows)
+    return LevelStencil(step.main.take_rows(rows), step.aux).to_stencil()
 
 
 def _trim(level, region_faces, rings):
@@ -354,7 +389,11 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
     ``groups``: the first cage vertex of each disjoint configuration (columns
     are numbered within it, see ``_compose``).
 
-    Returns dict(sampled=[running max per level], limit_identity=bool)."""
+    Stops early (``capped``) when the rows sampled so far would pass
+    MAX_SAMPLED_ROWS.
+
+    Returns dict(sampled=[running max per level], limit_identity=bool, capped=bool,
+    rows=rows sampled)."""
     refiner = Refiner(mesh, scheme.name, 0, boundary=boundary, **options)
     level, options = refiner.level, refiner.options
     if refiner.prepare_step is not None:
@@ -368,10 +407,10 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
     to_base = Stencil(to_base.rows, local, to_base.weights, to_base.n_rows, width)
     region = np.arange(level.topology.n_faces, dtype=INDEX) if region is None \
         else np.asarray(region, INDEX)
-    best, history, identity = 1.0, [], True
+    best, history, identity, capped, sampled_rows = 1.0, [], True, False, 0
     for k in range(levels):
         level, step, _ = scheme.refine(level, boundary, options)
-        table = step.to_stencil()
+        table = step.to_stencil() if rows_out is not None or not trim else None
         origin = level.splits[-1].face_origin()
         region = np.flatnonzero(np.isin(origin, region))
         if identity and not _is_identity(scheme.limit(level, boundary, options)):
@@ -381,8 +420,12 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
         # rows: the region's vertices and their neighbours (for the Laplacian)
         near = _face_vertices(topo, _faces_touching(topo, region_vertices)) if prune \
             else region_vertices
+        if history and trim and sampled_rows + len(near) > MAX_SAMPLED_ROWS:
+            capped = True
+            break
+        sampled_rows += len(near)
         values = np.zeros(topo.n_vertices)
-        values[near] = _abs_row_sums(_compose(table.take_rows(near), to_base, width))
+        values[near] = _abs_row_sums(_compose(_rows_of(step, table, near), to_base, width))
         if rows_out is not None:
             rows_out.append((level, _compose(table, to_base, width), region_vertices))
         best = max(best, float(values[region_vertices].max()))
@@ -391,12 +434,13 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
             region = region[_keep(topo, values, region, best, near)]
         if trim:
             level, kept, region = _trim(level, region, RING_MARGIN)
-            to_base = _compose(table.take_rows(kept), to_base, width)
+            to_base = _compose(_rows_of(step, table, kept), to_base, width)
         else:
             to_base = _compose(table, to_base, width)
         if _converged(history):
             break
-    return {"sampled": history, "limit_identity": identity}
+    return {"sampled": history, "limit_identity": identity, "capped": capped,
+            "rows": sampled_rows}
 
 
 def _keep(topology, values, region, best, known):
