@@ -20,13 +20,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..catalog import get_scheme
+from ..core.checks import finite_rows, huge_exponent, whole_number
 from ..core.errors import OptionError
-from ..core.mesh import INDEX, REAL, PolyMesh
+from ..core.mesh import INDEX, REAL
 from ..core.topology import Topology
-from ..refiner.refiner import Refiner, prepare
-from ..rules.options import check_boundary
+from ..refiner.refiner import Refiner, check_finite_result, prepare
+from ..rules.options import check_boundary, check_mesh, check_number
 from .bounds import lebesgue_constant
-from .region import cut_metadata, join_metadata, support_rings
+from .ray_regions import Adjacency, Regions, cut_regions, grow, join_meshes, member, ranges
+from .region import support_rings
 
 
 # Width of the batch taken per step, in units of the nearest box's depth along
@@ -53,22 +55,29 @@ class RayIntersector:
 
     def __init__(self, mesh, scheme, *, tolerance=None, max_depth=12,
                  boundary="edge_only", **options):
+        check_mesh(mesh, "RayIntersector").validate()
         self.scheme = get_scheme(scheme)
         self.options = self.scheme.check_options(options)
         self.boundary = check_boundary(boundary)
-        self.max_depth = int(max_depth)
+        self.max_depth = whole_number(max_depth, "max_depth")
+        if self.max_depth < 0:
+            raise OptionError(f"max_depth must be 0 or more, got {max_depth}")
         prepared = prepare(mesh, self.scheme, self.options)
         self.source = source = prepared.mesh
+        # the checks subdivide() makes: a non-manifold part would never be cut
+        topology = Topology.of_mesh(source)
+        self.scheme.check_input(source, topology, dict(self.options))
         self.face_origin = prepared.face_origin
         self.rings = support_rings(self.scheme.name)
         self.L = float(lebesgue_constant(self.scheme.name, **options))
-        lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
-        diagonal = float(np.linalg.norm(hi - lo)) or 1.0
-        self.tolerance = 1e-4 * diagonal if tolerance is None else float(tolerance)
-        if not self.tolerance > 0:
-            raise OptionError(f"tolerance must be positive, got {tolerance}")
-        self.flatness = self.tolerance / (1.0 + self.L)
-        self._source_adjacency = _Adjacency(source)
+        self.tolerance = _tolerance(mesh.positions, tolerance)
+        # past 2**400 the planes' squares overflow: work on a copy scaled by 2**-e (exact)
+        self._e = huge_exponent(source.positions, 400)
+        if self._e:
+            source = self.source = source.copy()
+            source.positions = np.ldexp(source.positions, -self._e)
+        self.flatness = np.ldexp(self.tolerance, -self._e) / (1.0 + self.L)
+        self._source_adjacency = Adjacency(source, topology)
         self.base_lo, self.base_hi = self._base_boxes()
         self._root = np.full(source.n_faces, -1, dtype=INDEX)
         self._parts = _Parts()
@@ -104,9 +113,9 @@ class RayIntersector:
         and test each (they are cut out only when refined).  Returns ids."""
         mesh, nf = adjacency.mesh, adjacency.mesh.n_faces
         chosen = np.unique(sets * nf + faces)
-        kept = _grow(adjacency, chosen, self.rings)
+        kept = grow(adjacency, chosen, self.rings)
         start = np.searchsorted(kept // nf, np.arange(len(base_face) + 1))
-        regions = _Regions(mesh, kept % nf, start, _member(chosen, kept))
+        regions = Regions(mesh, kept % nf, start, member(chosen, kept))
         return self._parts.add(regions, depth, base_face, self.L, self.flatness,
                                depth >= self.max_depth)
 
@@ -126,7 +135,7 @@ class RayIntersector:
         sets, chosen = sets[order], chosen[order]
         core_faces = np.flatnonzero(core)
         parent = ids[owner[core_faces]]
-        adjacency = _Adjacency(child, refiner.level.topology)
+        adjacency = Adjacency(child, refiner.level.topology)
         new = self._add_parts(adjacency, sets, chosen, int(parts.depth[ids[0]]) + 1,
                               parts.face[parent])
         parts.set_children(ids, owner[core_faces], new)
@@ -134,17 +143,17 @@ class RayIntersector:
     # -------------------------------------------------------------- casting
     def intersect(self, origin, direction):
         """The nearest RayHit of the ray origin + t * direction (t > 0), or None."""
-        return self.intersect_many(np.reshape(origin, (1, 3)),
-                                   np.reshape(direction, (1, 3)))[0]
+        return self.intersect_many(finite_rows(origin, "the ray's origin", single=True),
+                                   finite_rows(direction, "the ray's direction", single=True))[0]
 
     def intersect_many(self, origins, directions):
         """RayHit or None per ray (origins, directions: (n, 3)), all cast together."""
-        origins = np.asarray(origins, dtype=REAL).reshape(-1, 3)
-        directions = np.asarray(directions, dtype=REAL).reshape(-1, 3)
-        length = np.linalg.norm(directions, axis=1)
-        if not (length > 0).all():
-            raise OptionError("the ray's direction must not be zero")
-        directions = directions / length[:, None]
+        origins = np.ldexp(finite_rows(origins, "origins"), -self._e)
+        directions = _unit_directions(finite_rows(directions, "directions"))
+        if len(origins) != len(directions):
+            raise OptionError(f"{len(origins)} origins but {len(directions)} directions")
+        if len(origins) == 0 or self.source.n_faces == 0:
+            return [None] * len(origins)
         inverse = 1.0 / np.where(np.abs(directions) < 1e-300, 1e-300, directions)
         rays = _Rays(origins, directions, inverse)
         ray, face = _root_pairs(self.base_lo, self.base_hi, rays)
@@ -184,14 +193,14 @@ class RayIntersector:
         for depth in np.unique(parts.depth[todo]):
             self._refine(todo[parts.depth[todo] == depth])
         counts = parts.child_count[part]
-        index, owner = _ranges(parts.child_start[part], counts)
+        index, owner = ranges(parts.child_start[part], counts)
         return ray[owner], parts.children[index]
 
     def _planar_hits(self, rays, ray, part):
         """Update the rays' best hits with the flat parts' core faces as fan
         triangles (Moller-Trumbore)."""
         parts = self._parts
-        index, owner = _ranges(parts.tri_start[part], parts.tri_count[part])
+        index, owner = ranges(parts.tri_start[part], parts.tri_count[part])
         ray, part = ray[owner], part[owner]
         tris = parts.tris
         a, e1, e2 = tris.a[index], tris.e1[index], tris.e2[index]
@@ -223,7 +232,10 @@ class RayIntersector:
         if not np.isfinite(rays.best_t[r]):
             return None
         t, part = float(rays.best_t[r]), int(rays.part[r])
-        return RayHit(t, rays.origins[r] + t * rays.directions[r], rays.normal[r].copy(),
+        point = np.ldexp(rays.origins[r] + t * rays.directions[r], self._e)
+        if not np.isfinite(point).all():
+            check_finite_result(point, np.ldexp(self.source.positions, self._e))
+        return RayHit(float(np.ldexp(t, self._e)), point, rays.normal[r].copy(),
                       int(self._parts.face[part]), int(self._parts.depth[part]))
 
 
@@ -235,11 +247,31 @@ def intersect_ray(mesh, scheme, origin, direction, *, tolerance=None, max_depth=
     diagonal) bounds the hit point's distance from the limit surface along the
     flat piece's normal (docs/rays-and-regions.md).  ``options`` are the scheme's
     options and ``boundary``.  For many rays keep one ``RayIntersector``."""
+    origin = finite_rows(origin, "the ray's origin", single=True)       # before the work
+    direction = finite_rows(direction, "the ray's direction", single=True)
     return RayIntersector(mesh, scheme, tolerance=tolerance, max_depth=max_depth,
-                          **options).intersect(origin, direction)
+                          **options).intersect(origin[0], direction[0])
 
 
 # ------------------------------------------------------------------ rays
+def _tolerance(positions, tolerance):
+    """The hit tolerance: ``tolerance``, or 1e-4 x the bounding-box diagonal."""
+    if tolerance is None:          # (halves first: the difference cannot overflow)
+        span = positions.max(axis=0) / 2 - positions.min(axis=0) / 2 if len(positions) else 0
+        return 2e-4 * (float(np.linalg.norm(span)) or 0.5)
+    return check_number(tolerance, "tolerance", positive=True)
+
+
+def _unit_directions(directions):
+    """Unit rows, each first scaled by a power of two (exact) to a largest
+    component in [0.5, 1): no overflow (1e300) or underflow (1e-300)."""
+    largest = np.abs(directions).max(axis=1, initial=0.0)
+    if (largest == 0).any():
+        raise OptionError("the ray's direction must not be zero")
+    scaled = np.ldexp(directions, -np.frexp(largest)[1][:, None])
+    return scaled / np.linalg.norm(scaled, axis=1)[:, None]
+
+
 class _Rays:
     """Unit rays and their best hits so far."""
 
@@ -283,172 +315,8 @@ def _dot(a, b):
 
 def _expanded(lo, hi, L):
     """centre ± L * half-extent of boxes (bounds.control_bounds, row-wise)."""
-    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    centre, half = lo / 2 + hi / 2, hi / 2 - lo / 2       # (exact; neither overflows)
     return centre - L * half, centre + L * half
-
-
-def _ranges(starts, counts):
-    """(indices, owner): the concatenated ranges starts[i] .. starts[i] + counts[i]."""
-    counts = np.asarray(counts, dtype=INDEX)
-    owner = np.repeat(np.arange(len(counts), dtype=INDEX), counts)
-    first = np.cumsum(counts) - counts
-    return np.arange(len(owner), dtype=INDEX) - first[owner] + starts[owner], owner
-
-
-def _member(sorted_keys, keys):
-    """(k,) bool: which keys are in the sorted unique array."""
-    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
-    return sorted_keys[at] == keys if len(sorted_keys) else np.zeros(len(keys), bool)
-
-
-# ------------------------------------------------------ many regions at once
-class _Adjacency:
-    """A mesh with what ring growth needs: the corners at each vertex (sorted
-    by vertex) and each corner's twin across its incoming edge."""
-
-    def __init__(self, mesh, topology=None):
-        if topology is None:
-            topology = Topology.of_mesh(mesh, check=False)
-        self.mesh = mesh
-        self.corner_faces = topology.corner_faces
-        self.by_vertex = np.argsort(mesh.corner_verts, kind="stable")
-        counts = np.bincount(mesh.corner_verts, minlength=mesh.n_vertices)
-        self.vertex_start = np.cumsum(counts) - counts
-        self.vertex_count = counts
-        self.incoming_twin = topology.corner_twins()[topology.prev_corners()]
-        self.face_size = topology.uniform_face_size
-        self.faces_by_vertex = self.corner_faces[self.by_vertex]
-
-    def faces_at(self, sets, vertices):
-        """(set, face) pairs of every face at each (set, vertex)."""
-        index, owner = _ranges(self.vertex_start[vertices], self.vertex_count[vertices])
-        return sets[owner], self.faces_by_vertex[index]
-
-    def corners_of(self, faces):
-        """(corners, owner) of some faces."""
-        offsets = self.mesh.face_offsets
-        return _ranges(offsets[faces], offsets[faces + 1] - offsets[faces])
-
-    def face_min(self, values):
-        """Per face the min of its vertices' values."""
-        mesh = self.mesh
-        if self.face_size:                    # all faces alike: no segments
-            corners = values[mesh.corner_verts].reshape(-1, self.face_size)
-            out = corners[:, 0].copy()
-            for j in range(1, self.face_size):
-                np.minimum(out, corners[:, j], out=out)
-            return out
-        return np.minimum.reduceat(values[mesh.corner_verts], mesh.face_offsets[:-1])
-
-    def vertex_min(self, values):
-        """Per vertex the min of its faces' values (inf where it has none)."""
-        out = np.full(self.mesh.n_vertices, np.inf)
-        used = self.vertex_count > 0
-        out[used] = np.minimum.reduceat(values[self.faces_by_vertex], self.vertex_start[used])
-        return out
-
-
-def _grow(adjacency, keys, rings):
-    """Sorted unique keys set * F + face: each set's faces (``keys``, sorted)
-    plus ``rings`` vertex rings, grown further around bow-tie vertices
-    (region.grow_rings, per set)."""
-    nf, nv = adjacency.mesh.n_faces, adjacency.mesh.n_vertices
-    for _ in range(rings):
-        keys = np.union1d(keys, _around(adjacency, keys))
-    while True:
-        pinched = _pinched(adjacency, keys)
-        if not len(pinched):
-            return keys
-        s, f = adjacency.faces_at(pinched // nv, pinched % nv)
-        keys = np.union1d(keys, s * nf + f)
-
-
-def _around(adjacency, keys):
-    """Keys of the faces sharing a vertex with the faces ``keys`` (one ring)."""
-    nf, nv = adjacency.mesh.n_faces, adjacency.mesh.n_vertices
-    corners, owner = adjacency.corners_of(keys % nf)
-    vertex_keys = np.unique((keys // nf)[owner] * nv + adjacency.mesh.corner_verts[corners])
-    s, f = adjacency.faces_at(vertex_keys // nv, vertex_keys % nv)
-    return s * nf + f
-
-
-def _pinched(adjacency, keys):
-    """(set, vertex) keys where a set's faces form more than one fan: an open
-    fan has one corner whose incoming edge has no kept face on its other side
-    (region._bow_tie_vertices)."""
-    nf, nv = adjacency.mesh.n_faces, adjacency.mesh.n_vertices
-    corners, owner = adjacency.corners_of(keys % nf)
-    sets = (keys // nf)[owner]
-    twin = adjacency.incoming_twin[corners]
-    across = sets * nf + adjacency.corner_faces[np.maximum(twin, 0)]
-    open_side = (twin < 0) | ~_member(keys, across)
-    vertex_keys = sets[open_side] * nv + adjacency.mesh.corner_verts[corners[open_side]]
-    found, fans = np.unique(vertex_keys, return_counts=True)
-    return found[fans > 1]
-
-
-@dataclass
-class _Regions:
-    """Regions of one mesh: region k is the faces ``faces[start[k]:start[k + 1]]``
-    (sorted), ``core`` marks its core faces."""
-    mesh: PolyMesh
-    faces: np.ndarray
-    start: np.ndarray
-    core: np.ndarray
-
-    def entries(self, index):
-        """(entries, owner): the rows of ``faces`` of the regions ``index``."""
-        return _ranges(self.start[index], self.start[index + 1] - self.start[index])
-
-    def corners(self):
-        """(corners, first corner of each region) of every region's faces, in order."""
-        offsets = self.mesh.face_offsets
-        sizes = offsets[self.faces + 1] - offsets[self.faces]
-        corners, _ = _ranges(offsets[self.faces], sizes)
-        first = np.zeros(len(self.faces) + 1, dtype=INDEX)
-        np.cumsum(sizes, out=first[1:])
-        return corners, first[self.start]
-
-
-def _cut(mesh, sets, faces):
-    """The regions (set, face) of ``mesh`` (sorted by set, then face) cut as one
-    mesh of disjoint pieces, every relative order kept (region.cut per set)."""
-    nv, ne = mesh.n_vertices, mesh.n_edges
-    sizes = mesh.face_offsets[faces + 1] - mesh.face_offsets[faces]
-    offsets = np.zeros(len(faces) + 1, dtype=INDEX)
-    np.cumsum(sizes, out=offsets[1:])
-    corners, owner = _ranges(mesh.face_offsets[faces], sizes)
-    corner_sets = sets[owner]
-    vertex_keys, corner_verts = np.unique(corner_sets * nv + mesh.corner_verts[corners],
-                                          return_inverse=True)
-    edge_keys, corner_edges = np.unique(corner_sets * ne + mesh.corner_edges[corners],
-                                        return_inverse=True)
-    vertices, edge_ids = vertex_keys % nv, edge_keys % ne
-    edges = np.searchsorted(vertex_keys, (edge_keys // ne)[:, None] * nv + mesh.edges[edge_ids])
-    return PolyMesh(mesh.positions[vertices], offsets, corner_verts.reshape(-1),
-                    edges=edges, corner_edges=corner_edges.reshape(-1),
-                    edge_creases=mesh.edge_creases[edge_ids],
-                    vertex_creases=mesh.vertex_creases[vertices],
-                    metadata=cut_metadata(mesh.metadata, vertices), validate=False)
-
-
-def _join(meshes):
-    """One PolyMesh of several (disjoint, in order)."""
-    if len(meshes) == 1:
-        return meshes[0]
-    nv = np.cumsum([0] + [m.n_vertices for m in meshes])
-    ne = np.cumsum([0] + [m.n_edges for m in meshes])
-    nc = np.cumsum([0] + [m.n_corners for m in meshes])
-    cat = np.concatenate
-    return PolyMesh(cat([m.positions for m in meshes]),
-                    cat([m.face_offsets[:-1] + c for m, c in zip(meshes, nc)] + [nc[-1:]]),
-                    cat([m.corner_verts + v for m, v in zip(meshes, nv)]),
-                    edges=cat([m.edges + v for m, v in zip(meshes, nv)]),
-                    corner_edges=cat([m.corner_edges + e for m, e in zip(meshes, ne)]),
-                    edge_creases=cat([m.edge_creases for m in meshes]),
-                    vertex_creases=cat([m.vertex_creases for m in meshes]),
-                    metadata=join_metadata([m.metadata for m in meshes], nv[:-1]),
-                    validate=False)
 
 
 class _Columns:
@@ -524,10 +392,10 @@ class _Parts:
             at = np.flatnonzero(group == g)
             regions = self.regions[g]
             entries, owner = regions.entries(self.index[ids[at]])
-            meshes.append(_cut(regions.mesh, owner, regions.faces[entries]))
+            meshes.append(cut_regions(regions.mesh, owner, regions.faces[entries]))
             cores.append(regions.core[entries])
             owners.append(at[owner])
-        return _join(meshes), np.concatenate(cores), np.concatenate(owners)
+        return join_meshes(meshes), np.concatenate(cores), np.concatenate(owners)
 
     def set_children(self, ids, owner, new):
         """new[j] is a child of ids[owner[j]] (owner sorted)."""
@@ -563,7 +431,7 @@ def _core_triangles(regions):
     faces = regions.faces[rows]
     offsets, cv, p = mesh.face_offsets, mesh.corner_verts, mesh.positions
     k = offsets[faces + 1] - offsets[faces] - 2
-    step, owner = _ranges(np.zeros(len(faces), INDEX), k)
+    step, owner = ranges(np.zeros(len(faces), INDEX), k)
     first = offsets[faces][owner]
     a = p[cv[first]]
     region = np.searchsorted(regions.start, rows, side="right") - 1
