@@ -19,10 +19,19 @@ import numpy as np
 
 from ..catalog import get_scheme
 from ..catalog.mid_edge import STARS_KEY
+from ..core.checks import index_array, whole_number
 from ..core.errors import OptionError
 from ..core.mesh import INDEX, PolyMesh
 from ..core.topology import Topology
 from ..refiner.refiner import Refiner, prepare
+from ..rules.options import (check_bool, check_boundary, check_mesh, check_uv_smooth,
+                             face_budget)
+
+# subdivide()'s keywords a Region keeps for its refiner (they do not change the support)
+REFINER_OPTIONS = {"boundary": check_boundary, "uv_smooth": check_uv_smooth,
+                   "limit": lambda value: check_bool(value, "limit"),
+                   "use_creases": lambda value: check_bool(value, "use_creases"),
+                   "max_faces": face_budget}
 
 # Smallest exact ring width per scheme, measured with ``measure_rings`` on a
 # torus (up to 6 levels), Suzanne with random semi-sharp creases (4 levels) and
@@ -101,33 +110,52 @@ def split_region(mesh, scheme, faces, *, rings=None, attributes=True, **options)
     full surface over ``faces`` (indices of ``mesh``'s faces, or a boolean mask).
 
     ``rings`` overrides the scheme's support width (``SUPPORT_RINGS``; fewer
-    rings are not exact).  ``options`` are the scheme's options (as for
-    ``subdivide``); ``attributes=False`` carries only positions and creases.
+    rings are not exact).  ``options`` are ``subdivide``'s: the scheme's options
+    and ``boundary``, ``limit``, ``use_creases``, ``uv_smooth``, ``max_faces``,
+    which ``Region.refiner`` uses; ``attributes=False`` carries only positions
+    and creases.  A mesh ``subdivide`` refuses (non-manifold, inconsistently
+    oriented) is refused with the same error.
     """
+    check_mesh(mesh, "split_region").validate()
     scheme_obj = get_scheme(scheme)
-    options = scheme_obj.check_options(options)
-    rings = support_rings(scheme) if rings is None else int(rings)
+    kept_options = {k: REFINER_OPTIONS[k](v) for k, v in options.items()
+                    if k in REFINER_OPTIONS}
+    options = scheme_obj.check_options({k: v for k, v in options.items()
+                                        if k not in REFINER_OPTIONS})
+    rings = support_rings(scheme) if rings is None else whole_number(rings, "rings")
     if rings < 0:
         raise OptionError(f"rings must be 0 or more, got {rings}")
-    chosen = np.zeros(mesh.n_faces, dtype=bool)
-    faces = np.asarray(faces)
-    if faces.dtype == bool:
-        if len(faces) != mesh.n_faces:
-            raise OptionError(f"a face mask needs {mesh.n_faces} entries, got {len(faces)}")
-        chosen = faces.copy()
-    else:
-        faces = faces.astype(INDEX).reshape(-1)
-        if len(faces) and (faces.min() < 0 or faces.max() >= mesh.n_faces):
-            raise OptionError(f"face indices must be in 0..{mesh.n_faces - 1}")
-        chosen[faces] = True
+    attributes = check_bool(attributes, "attributes")
+    chosen = face_selection(faces, mesh.n_faces)
 
     prepared = prepare(mesh, scheme_obj, options)
     source, origin = prepared.mesh, prepared.face_origin
+    topology = Topology.of_mesh(source)          # what subdivide() refuses, refused here
+    scheme_obj.check_input(source, topology, dict(options))
     chosen = chosen[origin]           # the chosen faces of the prepared mesh
     keep = grow_rings(source, chosen, rings)
     region, vertices, kept = cut(source, keep, attributes=attributes)
     return Region(region, np.flatnonzero(chosen[kept]), vertices, origin[kept], kept,
-                  rings, scheme_obj.name, dict(options), source, prepared.step, origin)
+                  rings, scheme_obj.name, {**options, **kept_options}, source,
+                  prepared.step, origin)
+
+
+def face_selection(faces, n_faces, name="faces"):
+    """(F,) bool from face indices (whole numbers in 0..F-1) or a boolean mask."""
+    if isinstance(faces, np.ndarray) and faces.dtype == bool or (
+            isinstance(faces, (list, tuple)) and len(faces)
+            and all(isinstance(f, (bool, np.bool_)) for f in faces)):
+        mask = np.asarray(faces, dtype=bool)
+        if mask.shape != (n_faces,):
+            raise OptionError(f"a face mask needs {n_faces} entries, got shape {mask.shape}")
+        return mask.copy()
+    index = index_array(faces, name).reshape(-1)
+    if len(index) and (index.min() < 0 or index.max() >= n_faces):
+        bad = index[(index < 0) | (index >= n_faces)][0]
+        raise OptionError(f"{name} must be in 0..{n_faces - 1}, got {bad}")
+    chosen = np.zeros(n_faces, dtype=bool)
+    chosen[index] = True
+    return chosen
 
 
 def grow_rings(mesh, chosen, rings):
@@ -143,7 +171,11 @@ def grow_rings(mesh, chosen, rings):
             return keep
         at = np.zeros(mesh.n_vertices, dtype=bool)
         at[pinched] = True
-        keep[corner_faces[at[mesh.corner_verts]]] = True
+        grown = keep.copy()
+        grown[corner_faces[at[mesh.corner_verts]]] = True
+        if grown.sum() == keep.sum():     # a bow-tie of the mesh itself: nothing to add
+            return keep
+        keep = grown
 
 
 def _faces_at(mesh, corner_faces, keep):
@@ -271,4 +303,5 @@ def measure_rings(mesh, scheme, faces, levels=3, *, limit=False, max_rings=4, **
 
 
 __all__ = ["Region", "split_region", "chosen_child_faces", "support_rings",
-           "SUPPORT_RINGS", "measure_rings", "region_matches", "grow_rings", "cut"]
+           "SUPPORT_RINGS", "measure_rings", "region_matches", "grow_rings", "cut",
+           "face_selection"]

@@ -15,13 +15,15 @@ Design notes: docs/selection.md.
 
 import numpy as np
 
-from ..core.errors import GeometryError, TopologyError
+from ..core.checks import short
+from ..core.errors import GeometryError, OptionError, TopologyError
 from ..core.mesh import INDEX, PolyMesh, edge_keys, next_corner
 from ..core.stencil import LevelStencil, Stencil
 from ..core.topology import Topology
 from ..refiner.refiner import Refiner
+from ..rules.options import check_bool, check_mesh
 
-__all__ = ["subdivide_selected", "region_submesh"]
+__all__ = ["subdivide_selected", "region_submesh", "selection_mask"]
 
 
 def region_submesh(pm, selected, *, use_creases=True):
@@ -34,10 +36,7 @@ def region_submesh(pm, selected, *, use_creases=True):
     crease 1 in ``sub``.  The user's creases are copied when ``use_creases``,
     else they are zero (the pins stay).  Attributes and UV maps are sliced.
     """
-    selected = np.asarray(selected, dtype=bool)
-    if selected.shape != (pm.n_faces,):
-        raise GeometryError(f"the selection has {selected.shape} entries for "
-                            f"{pm.n_faces} faces")
+    selected = selection_mask(selected, pm.n_faces)
     off, cv, ce = pm.face_offsets, pm.corner_verts, pm.corner_edges
     sizes = np.diff(off)
     corner_face = np.repeat(np.arange(pm.n_faces, dtype=INDEX), sizes)
@@ -99,6 +98,24 @@ def region_submesh(pm, selected, *, use_creases=True):
     return sub, region_verts, region_edges, pinned
 
 
+def selection_mask(selected, n_faces):
+    """(F,) bool: the selection, one True or False per face (0 and 1 pass too)."""
+    try:
+        array = np.asarray(selected)
+    except (TypeError, ValueError):
+        array = np.zeros(0)
+    if array.dtype != bool:
+        ok = array.dtype.kind in "iuf" and np.isin(array, (0, 1)).all()
+        if not ok:
+            raise GeometryError(f"the selection must be True or False per face, got "
+                                f"{short(selected)}")
+        array = array.astype(bool)
+    if array.shape != (n_faces,):
+        raise GeometryError(f"the selection has {array.shape} entries for "
+                            f"{n_faces} faces")
+    return array
+
+
 def _corner_fans(n_vertices, offsets, corner_verts, edges, corner_edges):
     """(C,) a fan label per corner (corners around one vertex that are joined
     across edges share it), or None where an edge has more than two faces (the
@@ -137,7 +154,15 @@ def subdivide_selected(pm, selected, scheme, levels=1, *, boundary="edge_only",
         if progress is not None:
             progress(fraction)
 
-    selected = np.asarray(selected, dtype=bool)
+    check_mesh(pm, "subdivide_selected").validate()
+    if progress is not None and not callable(progress):
+        raise OptionError(f"progress must be a function of the fraction done, got "
+                          f"{short(progress)}")
+    use_creases = check_bool(use_creases, "use_creases")
+    selected = selection_mask(selected, pm.n_faces)
+    # what subdivide() refuses anywhere in the mesh (the result keeps it all);
+    # loose (wire) edges stay as they are
+    Topology.of_mesh(pm, loose_edges=True)
     sub, region_verts, region_edges, pinned = region_submesh(
         pm, selected, use_creases=use_creases)
     if sub.n_faces == 0:
