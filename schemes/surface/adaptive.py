@@ -20,11 +20,13 @@ import types
 
 import numpy as np
 
+from ..core.checks import index_array, short
 from ..core.errors import BudgetError, OptionError
 from ..core.mesh import INDEX, REAL, PolyMesh, take_or_zero
-from ..refiner.refiner import Refiner
-from ..rules.options import get_face_budget
-from .camera import camera_pixel_size
+from ..refiner.refiner import Refiner, check_finite_result
+from ..rules.options import (check_bool, check_mesh, check_number, check_uv_smooth,
+                             count_text, face_budget)
+from .camera import camera_pixel_size, check_camera
 from .evaluate import SCHEMES, LimitEvaluator
 from .patch_grids import PatchGrids
 from .patch_templates import (at_level, carried, corner_weight, interpolated, side_param,
@@ -45,12 +47,12 @@ class AdaptiveTessellator:
     """
 
     def __init__(self, mesh, scheme, *, evaluator=None, **options):
-        if scheme not in SCHEMES:
+        if not isinstance(scheme, str) or scheme not in SCHEMES:
             raise OptionError(f"adaptive subdivision supports {', '.join(SCHEMES)}, "
-                              f"not {scheme!r}")
-        if not isinstance(mesh, PolyMesh):
-            raise OptionError(f"adaptive_subdivide() needs a PolyMesh, got "
-                              f"{type(mesh).__name__}")
+                              f"not {short(scheme)}")
+        check_mesh(mesh, "adaptive_subdivide")
+        if "uv_smooth" in options:          # checked, then linear inside the patches
+            check_uv_smooth(options["uv_smooth"])
         self.mesh, self.scheme = mesh, scheme
         if evaluator is None:
             # uv_smooth "none": a level-1 patch mesh (CC n-gons) gets linear UVs
@@ -130,21 +132,19 @@ class AdaptiveTessellator:
         if max_level < low:
             raise OptionError(f"max_level must be at least {low} here: the "
                               f"{self.scheme} patches are already level {low}")
+        balance = check_bool(balance, "balance")
         levels = []
         if flatness is not None:
-            flatness = float(flatness)
-            if not np.isfinite(flatness) or flatness < 0:
-                raise OptionError(f"flatness must be 0 or more, got {flatness}")
+            flatness = check_number(flatness, "flatness", minimum=0.0)
             error = self.flatness_error()
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio = error / flatness if flatness > 0 else np.where(error > 0, np.inf, 0)
             levels.append(low + _log_level(ratio, 4.0))
         if camera is not None:
-            tolerance = float(pixel_tolerance)
-            if not np.isfinite(tolerance) or tolerance <= 0:
-                raise OptionError(f"pixel_tolerance must be positive, got {pixel_tolerance}")
+            tolerance = check_number(pixel_tolerance, "pixel_tolerance", positive=True)
+            camera = check_camera(camera)
             if offscreen_scale is not None:
-                camera = {**camera, "offscreen_scale": offscreen_scale}
+                camera = check_camera({**camera, "offscreen_scale": offscreen_scale})
             levels.append(low + _log_level(self.pixel_size(camera) / tolerance, 2.0))
         if not levels:
             level = np.full(self.n_patches, max_level, INDEX)
@@ -174,7 +174,10 @@ class AdaptiveTessellator:
 
     def tessellate(self, levels, *, max_faces=None, limit_normals=False):
         """The crack-free PolyMesh for (F,) target levels (from ``patch_levels``)."""
+        limit_normals = check_bool(limit_normals, "limit_normals")
         levels = self._checked_levels(levels, max_faces)
+        if self.n_patches == 0:      # no faces (loose vertices are dropped): empty
+            return self._empty(limit_normals)
         local = levels - self.patch_level                     # levels on the patches
         layout = self._layout(local)
         carry = self._carries_data()
@@ -190,6 +193,7 @@ class AdaptiveTessellator:
             corner_verts, edges = remap[corner_verts], remap[edges]
             owner, point = owner[used], point[used]
         positions, normals = self._vertex_samples(local, owner, point, limit_normals)
+        check_finite_result(positions, self.mesh.positions)
         offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(INDEX)
         base = self.base_face[patch_of_face]
         out = PolyMesh(positions, offsets, corner_verts, edges=edges, corner_edges=corner_edges,
@@ -205,6 +209,22 @@ class AdaptiveTessellator:
                              owner, self._vertex_params(local, owner, point), layout)
         if limit_normals:
             out.point_attributes["limit_normal"] = normals
+        return out
+
+    def _empty(self, limit_normals):
+        """The tessellation of a mesh without faces: no faces, no vertices."""
+        out = PolyMesh(np.zeros((0, 3)), np.zeros(1, INDEX), np.zeros(0, INDEX),
+                       metadata={"scheme": self.scheme, "adaptive_levels": (0, 0),
+                                 "uv_smooth": "none"}, validate=False)
+        none = np.zeros(0, INDEX)
+        out.face_attributes = {name: np.asarray(values)[none]
+                               for name, values in self.mesh.face_attributes.items()}
+        out.face_attributes["adaptive_level"] = np.zeros(0, np.int32)
+        out.uv_maps = {name: np.zeros((0, 2)) for name in self.patch.uv_maps}
+        out.point_attributes = {name: np.asarray(values)[none]
+                                for name, values in self.patch.point_attributes.items()}
+        if limit_normals:
+            out.point_attributes["limit_normal"] = np.zeros((0, 3))
         return out
 
     # ------------------------------------------------- UVs, attributes
@@ -250,17 +270,17 @@ class AdaptiveTessellator:
         return uv
 
     def _checked_levels(self, levels, max_faces):
-        levels = np.asarray(levels, INDEX)
+        levels = index_array(levels, "levels")
         if levels.shape != (self.n_patches,):
             raise OptionError(f"expected {self.n_patches} levels, got {levels.shape}")
         if len(levels) and (levels.min() < self.patch_level or levels.max() > MAX_LEVEL):
             raise OptionError(f"levels must lie in {self.patch_level}..{MAX_LEVEL}")
-        budget = get_face_budget() if max_faces is None else int(max_faces)
+        budget = face_budget(max_faces)
         predicted = self.predict_faces(levels)
         if predicted > budget:
-            raise BudgetError(f"adaptive {self.scheme} would make {predicted:,} faces, "
-                              f"over the budget of {budget:,}; lower max_level or raise "
-                              f"the pixel tolerance / flatness")
+            raise BudgetError(f"adaptive {self.scheme} would make {count_text(predicted)} "
+                              f"faces, over the budget of {count_text(budget)}; lower "
+                              f"max_level or raise the pixel tolerance / flatness")
         return levels
 
     def _layout(self, local):

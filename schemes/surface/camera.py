@@ -7,9 +7,60 @@ pipeline can write it by hand): the adaptive tessellator's levels follow
 size / pixel tolerance (the lecture's "continuous level of detail").
 """
 
+from collections.abc import Mapping
+
 import numpy as np
 
+from ..core.checks import finite_rows, short
+from ..core.errors import OptionError
 from ..core.mesh import REAL
+from ..rules.options import check_number
+
+# the keys a camera dict may have, and how each is checked
+_POSITIVE = ("focal_px", "lens", "sensor_width", "ortho_scale", "near")
+CAMERA_KEYS = ("matrix", "position", "resolution", "type", "fov", "offscreen_scale") + _POSITIVE
+
+
+def check_camera(camera):
+    """``camera`` (see ``camera_pixel_size``) checked: a dict with a finite (4, 4)
+    ``matrix`` or 3-number ``position``, positive sizes; OptionError naming the
+    key and the value otherwise."""
+    if not isinstance(camera, Mapping):
+        raise OptionError(f"camera must be a dict (matrix or position, resolution, ...), "
+                          f"got {short(camera)}")
+    unknown = sorted(str(k) for k in camera if k not in CAMERA_KEYS)
+    if unknown:
+        raise OptionError(f"camera has no key {unknown[0]!r} (its keys: "
+                          f"{', '.join(CAMERA_KEYS)})")
+    out = dict(camera)
+    if "matrix" in camera:
+        out["matrix"] = finite_rows(camera["matrix"], "camera['matrix']", 4)
+        if out["matrix"].shape != (4, 4):
+            raise OptionError(f"camera['matrix'] must be 4 x 4, got {out['matrix'].shape}")
+    elif "position" in camera:
+        out["position"] = finite_rows(camera["position"], "camera['position']", single=True)[0]
+    else:
+        raise OptionError("camera needs a 'matrix' (mesh to camera) or a 'position'")
+    if "resolution" in camera:
+        size = finite_rows(camera["resolution"], "camera['resolution']", 2, single=True)[0]
+        if not (size > 0).all():
+            raise OptionError(f"camera['resolution'] must be positive, got {tuple(size)}")
+        out["resolution"] = tuple(size)
+    kind = camera.get("type", "PERSP")
+    if not isinstance(kind, str) or kind.upper() not in ("PERSP", "ORTHO", "ORTHOGRAPHIC",
+                                                           "PERSPECTIVE"):
+        raise OptionError(f"camera['type'] must be 'PERSP' or 'ORTHO', got {short(kind)}")
+    for key in _POSITIVE:
+        if key in camera:
+            out[key] = check_number(camera[key], f"camera[{key!r}]", positive=True)
+    if "fov" in camera:
+        out["fov"] = check_number(camera["fov"], "camera['fov']", positive=True)
+        if not out["fov"] < np.pi:
+            raise OptionError(f"camera['fov'] must be below pi, got {camera['fov']}")
+    if "offscreen_scale" in camera:
+        out["offscreen_scale"] = check_number(camera["offscreen_scale"],
+                                              "camera['offscreen_scale']", minimum=0.0)
+    return out
 
 
 def camera_pixel_size(points, k, camera):
@@ -34,6 +85,7 @@ def camera_pixel_size(points, k, camera):
     the near distance (conservative).
     """
     points = np.asarray(points, REAL)
+    camera = check_camera(camera)
     width, height = (float(x) for x in camera.get("resolution", (1920, 1080)))
     big = max(width, height)
     ortho = str(camera.get("type", "PERSP")).upper().startswith("ORTHO")

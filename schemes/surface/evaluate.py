@@ -20,11 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.checks import index_array, real_array, short
 from ..core.errors import OptionError
-from ..core.mesh import INDEX, REAL
+from ..core.mesh import INDEX
 from ..refinement.local_limit import sub_level
-from ..refiner.refiner import Refiner
+from ..refiner.refiner import Refiner, check_finite_result
 from ..rules import sharpness as sh
+from ..rules.options import check_bool, check_levels, check_mesh
 from .stam import RULES, child_frames, eigenstructure, stam_weights
 from .vertex_tangents import sector_normals
 
@@ -109,8 +111,9 @@ class LimitEvaluator:
     """
 
     def __init__(self, mesh, scheme, *, boundary="edge_only", use_creases=True, **options):
-        if scheme not in RULES:
-            raise OptionError(f"limit evaluation supports {tuple(RULES)}, got {scheme!r}")
+        if not isinstance(scheme, str) or scheme not in RULES:
+            raise OptionError(f"limit evaluation supports {tuple(RULES)}, got {short(scheme)}")
+        check_mesh(mesh, "LimitEvaluator")
         self.rules = RULES[scheme]
         probe = Refiner(mesh, scheme, 0, boundary=boundary, use_creases=use_creases,
                         **options)
@@ -149,8 +152,13 @@ class LimitEvaluator:
 
         Points outside the scope (see the module docstring) raise OptionError, or
         with ``strict=False`` get NaN rows."""
-        face_ids, u, v = np.broadcast_arrays(np.asarray(face_ids, INDEX),
-                                             np.asarray(u, REAL), np.asarray(v, REAL))
+        strict = check_bool(strict, "strict")
+        face_ids, u, v = index_array(face_ids, "face_ids"), real_array(u, "u"), real_array(v, "v")
+        try:
+            face_ids, u, v = np.broadcast_arrays(face_ids, u, v)
+        except ValueError:
+            raise OptionError(f"face_ids, u and v must have the same length, got "
+                              f"{face_ids.size}, {u.size} and {v.size}") from None
         face_ids, u, v = (np.ravel(a) for a in (face_ids, u, v))
         n_faces = self.patch_mesh.n_faces
         if len(face_ids) and (face_ids.min() < 0 or face_ids.max() >= n_faces):
@@ -216,6 +224,8 @@ class LimitEvaluator:
             at_vertex = at_vertex[rest]
             state, faces, p, jac = self.descend(state, faces, p, jac)
         positions, du, dv = out
+        if not np.isfinite(positions).all() or np.isinf(du).any() or np.isinf(dv).any():
+            check_finite_result(np.full(1, np.inf), self.cage.positions)   # it overflowed
         normals = _unit(np.cross(du, dv))
         if snapped.any():
             near = self.evaluate(face_ids[snapped], probe[snapped, 0], probe[snapped, 1],
@@ -303,9 +313,9 @@ class LimitEvaluator:
         as custom normals of that result (cast to float32 there).  ``strict=False``
         gives NaN rows where the surface has no tangent plane (see the module
         docstring) instead of raising."""
-        if isinstance(levels, bool) or int(levels) != levels or levels < 0:
-            raise OptionError(f"levels must be a whole number >= 0, got {levels!r}")
-        depth = max(int(levels), self.patch_level) - self.patch_level
+        levels = check_levels(levels)
+        strict = check_bool(strict, "strict")
+        depth = max(levels, self.patch_level) - self.patch_level
         refiner = Refiner(self.cage, self.scheme_name, self.patch_level + depth,
                           boundary=self.boundary, use_creases=self.use_creases,
                           max_faces=None, **self._user_options())
@@ -319,12 +329,20 @@ class LimitEvaluator:
         patch_of = faces // (rules.children ** depth)
         first = np.full(topology.n_vertices, -1, INDEX)
         first[topology.corner_verts[::-1]] = np.arange(topology.n_corners - 1, -1, -1)
-        corner = first
+        loose = first < 0                  # vertices of no face: they stay, with no normal
+        corner = first[~loose]
         face = topology.corner_faces[corner]
         local = corner - topology.face_offsets[face]
         params = np.einsum("nij,nj->ni", a[face], rules.CORNER_PARAMS[local]) + b[face]
         params = np.round(params * 2.0 ** depth) / 2.0 ** depth     # dyadic, exactly
         sample = self.evaluate(patch_of[face], params[:, 0], params[:, 1], strict=strict)
+        if loose.any():
+            rows = [np.full((topology.n_vertices, 3), np.nan) for _ in range(4)]
+            for full, part in zip(rows, (sample.positions, sample.du, sample.dv,
+                                         sample.normals)):
+                full[~loose] = part
+            rows[0][loose] = refiner.evaluate(self.cage.positions)[loose]
+            sample = LimitSample(*rows)
         sample = _refuse_missing_tangents(sample, strict)
         if levels < self.patch_level:      # vertex points keep their indices
             keep = self._n_prepared
