@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.checks import index_array, real_array, short
-from ..core.errors import OptionError
+from ..core.checks import huge_exponent, index_array, real_array, short
+from ..core.errors import GeometryError, OptionError
 from ..core.mesh import INDEX
 from ..refinement.local_limit import sub_level
 from ..refiner.refiner import Refiner, check_finite_result
@@ -114,6 +114,10 @@ class LimitEvaluator:
         if not isinstance(scheme, str) or scheme not in RULES:
             raise OptionError(f"limit evaluation supports {tuple(RULES)}, got {short(scheme)}")
         check_mesh(mesh, "LimitEvaluator")
+        if huge_exponent(mesh.positions):      # tangents' and normals' products overflow
+            raise GeometryError(f"the input's coordinates are too large for limit evaluation "
+                                f"(largest magnitude {np.abs(mesh.positions).max():.3g}, over "
+                                f"2**500): scale the mesh down")
         self.rules = RULES[scheme]
         probe = Refiner(mesh, scheme, 0, boundary=boundary, use_creases=use_creases,
                         **options)

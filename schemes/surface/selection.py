@@ -145,9 +145,10 @@ def subdivide_selected(pm, selected, scheme, levels=1, *, boundary="edge_only",
 
     Returns ``(result, new_faces)``: the whole new PolyMesh and a bool mask of
     its faces that come from the region (see docs/selection.md for the
-    layout).  ``pm`` may hold loose edges (edges no corner uses); they are
-    kept.  Raises the ``schemes`` errors (``SubdivisionError``) on input the
-    scheme refuses, over the face budget, or when the seam cannot be closed.
+    layout; at ``levels=0``, a copy of ``pm`` and the selection).  ``pm`` may
+    hold loose edges (edges no corner uses); they are kept.  Raises the
+    ``schemes`` errors (``SubdivisionError``) on input ``subdivide`` refuses
+    anywhere in ``pm``, over the face budget, or when the seam cannot be closed.
     ``progress(fraction)`` is called between the stages.
     """
     def report(fraction):
@@ -174,7 +175,10 @@ def subdivide_selected(pm, selected, scheme, levels=1, *, boundary="edge_only",
     except TopologyError as err:
         raise TopologyError(f"the selected faces: {err}") from None
     report(0.5)
-    res = refiner.result() if refiner.levels else sub.copy()
+    if refiner.levels == 0:            # nothing to subdivide: the mesh as it is
+        report(1.0)
+        return pm.copy(), selected.copy()
+    res = refiner.result()
     report(0.7)
     anchors, chains = _seam_chains(refiner, sub, pinned)
     report(0.8)
