@@ -10,9 +10,9 @@ PIP_FLAGS ?= --disable-pip-version-check --quiet
 # bpy 4.2.x does not pin numpy (pip would take numpy 2.x); Blender 4.2 ships
 # numpy 1.26.4, so pin it.  bpy 5.3.0 requires numpy>=2.2,<3 and Python 3.13.
 VENV42     ?= .venv-bpy42
-BPY42_REQS ?= bpy==4.2.23 numpy==1.26.4 pytest==9.2.0
+BPY42_REQS ?= bpy==4.2.23 numpy==1.26.4 pytest==9.2.0 hypothesis==6.177.1
 VENV53     ?= .venv-bpy53
-BPY53_REQS ?= bpy==5.3.0 pytest==9.2.0
+BPY53_REQS ?= bpy==5.3.0 pytest==9.2.0 hypothesis==6.177.1
 # python3.13: PATH first, then pyenv; a candidate must really run 3.13 (a pyenv
 # shim for a version that is not active is on PATH but fails).
 ifndef PY313
