@@ -104,7 +104,9 @@ def huge_exponent(values, above=500):
 
 def first_non_finite(array):
     """Index (into the first axis) of the first row with a NaN or infinity, or None."""
-    rows = np.asarray(array).reshape(len(array), -1) if len(array) else np.zeros((0, 1))
+    if np.isfinite(array).all():             # the common case, without a per-row pass
+        return None
+    rows = np.asarray(array).reshape(len(array), -1)
     bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
     return int(bad[0]) if len(bad) else None
 

@@ -398,12 +398,13 @@ def _check_edges(face_offsets, corner_verts, edges, corner_edges, n_vertices):
         raise TopologyError(f"corner_edges must be in 0..{len(edges) - 1}")
     if len(edges) and (edges.min() < 0 or edges.max() >= n_vertices):
         raise TopologyError(f"edges must join vertices in 0..{n_vertices - 1}")
-    ends = np.sort(np.stack([corner_verts, corner_verts[next_corner(face_offsets)]], 1), 1)
-    wrong = np.flatnonzero((np.sort(edges[corner_edges], axis=1) != ends).any(axis=1))
-    if len(wrong):
-        c = int(wrong[0])
+    a, b = corner_verts, corner_verts[next_corner(face_offsets)]
+    first, second = edges[corner_edges, 0], edges[corner_edges, 1]
+    wrong = ~(((first == a) & (second == b)) | ((first == b) & (second == a)))
+    if wrong.any():
+        c = int(np.argmax(wrong))
         raise TopologyError(f"corner {c}'s edge {corner_edges[c]} does not join vertices "
-                            f"{ends[c, 0]} and {ends[c, 1]}")
+                            f"{a[c]} and {b[c]}")
 
 
 def _crease_array(values, count, kind):
