@@ -8,7 +8,8 @@ request, so the refiner itself never needs the evaluator.
 import numpy as np
 
 from .core.metrics import vertex_normals
-from .refiner.refiner import Refiner, check_finite_result
+from .core.checks import check_finite_result
+from .refiner.refiner import Refiner
 from .rules.options import DEFAULT_UV_SMOOTH, check_bool, check_mesh
 from .surface.evaluate import SCHEMES, LimitEvaluator
 

@@ -66,10 +66,9 @@ def same(a, b):
         if a.dtype.kind in "fc":
             return bool(np.array_equal(a, b, equal_nan=True))
         return bool(np.array_equal(a, b))
-    try:
-        return bool(a == b) or (a != a and b != b)
-    except Exception:
-        return True
+    if isinstance(a, (int, float, complex, str, bytes, type(None), np.generic)):
+        return type(a) is type(b) and (bool(a == b) or (a != a and b != b))
+    return True               # an object without a value to compare (object())
 
 
 # ------------------------------------------------------------------ meshes

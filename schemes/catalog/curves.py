@@ -17,7 +17,7 @@ Design notes: docs/curves.md.
 
 import numpy as np
 
-from ..core.checks import short, whole_number
+from ..core.checks import check_finite_result, short, whole_number
 from ..core.errors import BudgetError, GeometryError, OptionError, TopologyError
 from ..core.mesh import INDEX, REAL
 from ..core.stencil import Stencil, compose_levels
@@ -128,7 +128,8 @@ def read_kernel(kernel):
         if not total > 0:
             raise OptionError(
                 f"kernel {given.tolist()}: the taps of its {name} "
-                f"(taps {mine.tolist()}) sum to {total:g}; each rule needs a positive sum")
+                f"(taps {mine.tolist()}) sum to {given[mine].sum():g}; each rule needs a "
+                f"positive sum")
         keep = weights != 0
         offsets = ((twice_centre - mine[keep]) // 2).astype(INDEX)
         rules.append((shift, offsets, weights[keep] / total))
@@ -301,12 +302,13 @@ def subdivide_curve(points, scheme=None, levels=1, *, closed=False, kernel=None,
     """
     array = _as_points(points)
     rules, levels = _prepare(len(array), scheme, levels, closed, kernel, tension, max_points)
-    n = len(array)
-    for _ in range(levels):
-        step = _level_stencil(n, closed, rules)
-        array = step.apply(array)
-        n = step.n_rows
-    return array
+    n, points = len(array), array
+    with np.errstate(over="ignore", invalid="ignore"):       # reported just below
+        for _ in range(levels):
+            step = _level_stencil(n, closed, rules)
+            array = step.apply(array)
+            n = step.n_rows
+    return check_finite_result(array, points)
 
 
 # ------------------------------------------------------------------ edge chains

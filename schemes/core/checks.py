@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-from .errors import OptionError
+from .errors import GeometryError, OptionError
 
 INT64_MIN, INT64_MAX = -2 ** 63, 2 ** 63 - 1
 
@@ -102,6 +102,17 @@ def huge_exponent(values, above=500):
     return int(np.frexp(largest)[1]) if largest > 2.0 ** above else 0
 
 
+def check_finite_result(result, source):
+    """``result`` when it is finite; a GeometryError saying that the finite
+    ``source`` is too large (its weighted sums overflow float64) otherwise."""
+    if np.isfinite(result).all():
+        return result
+    largest = float(np.abs(source).max()) if np.size(source) else 0.0
+    raise GeometryError(f"the input's coordinates are too large to subdivide (largest "
+                        f"magnitude {largest:.3g}): the weighted sums overflow float64; "
+                        f"scale the mesh down")
+
+
 def first_non_finite(array):
     """Index (into the first axis) of the first row with a NaN or infinity, or None."""
     if np.isfinite(array).all():             # the common case, without a per-row pass
@@ -112,5 +123,5 @@ def first_non_finite(array):
 
 
 __all__ = ["whole_number", "index_array", "real_array", "finite_rows", "first_non_finite",
-           "huge_exponent", "short",
+           "huge_exponent", "check_finite_result", "short",
            "INT64_MIN", "INT64_MAX"]

@@ -19,8 +19,8 @@ import numpy as np
 
 from ..catalog import get_scheme
 from ..catalog.base import QUADRANGULATE, TRIANGULATE
-from ..core.checks import huge_exponent, real_array
-from ..core.errors import BudgetError, GeometryError, OptionError
+from ..core.checks import check_finite_result, huge_exponent, real_array
+from ..core.errors import BudgetError, OptionError
 from ..core.mesh import INDEX, REAL, PolyMesh, take_or_zero
 from ..core.stencil import compose_levels
 from ..core.topology import Topology
@@ -230,15 +230,4 @@ class Refiner:
         return out
 
 
-def check_finite_result(result, source):
-    """``result`` when it is finite; a GeometryError saying that the finite
-    ``source`` is too large (its weighted sums overflow float64) otherwise."""
-    if np.isfinite(result).all():
-        return result
-    largest = float(np.abs(source).max()) if np.size(source) else 0.0
-    raise GeometryError(f"the input's coordinates are too large to subdivide (largest "
-                        f"magnitude {largest:.3g}): the weighted sums overflow float64; "
-                        f"scale the mesh down")
-
-
-__all__ = ["Refiner", "Prepared", "prepare", "quadrangulate", "check_finite_result"]
+__all__ = ["Refiner", "Prepared", "prepare", "quadrangulate"]

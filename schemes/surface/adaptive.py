@@ -20,10 +20,10 @@ import types
 
 import numpy as np
 
-from ..core.checks import index_array, short
+from ..core.checks import check_finite_result, index_array, short
 from ..core.errors import BudgetError, OptionError
 from ..core.mesh import INDEX, REAL, PolyMesh, take_or_zero
-from ..refiner.refiner import Refiner, check_finite_result
+from ..refiner.refiner import Refiner
 from ..rules.options import (check_bool, check_mesh, check_number, check_uv_smooth,
                              count_text, face_budget)
 from .camera import camera_pixel_size, check_camera

@@ -20,11 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.checks import huge_exponent, index_array, real_array, short
+from ..core.checks import (check_finite_result, huge_exponent, index_array, real_array,
+                           short)
 from ..core.errors import GeometryError, OptionError
 from ..core.mesh import INDEX
 from ..refinement.local_limit import sub_level
-from ..refiner.refiner import Refiner, check_finite_result
+from ..refiner.refiner import Refiner
 from ..rules import sharpness as sh
 from ..rules.options import check_bool, check_levels, check_mesh
 from .stam import RULES, child_frames, eigenstructure, stam_weights

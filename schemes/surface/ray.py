@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..catalog import get_scheme
-from ..core.checks import finite_rows, huge_exponent, whole_number
+from ..core.checks import check_finite_result, finite_rows, huge_exponent, whole_number
 from ..core.errors import OptionError
 from ..core.mesh import INDEX, REAL
 from ..core.topology import Topology
-from ..refiner.refiner import Refiner, check_finite_result, prepare
+from ..refiner.refiner import Refiner, prepare
 from ..rules.options import check_boundary, check_mesh, check_number
 from .bounds import lebesgue_constant
 from .ray_regions import Adjacency, Regions, cut_regions, grow, join_meshes, member, ranges

@@ -231,7 +231,9 @@ def test_split_region(mesh, data):
     region = outcome(lambda: schemes.split_region(**kwargs), mesh)
     if region is not REFUSED:
         assert_valid_mesh(region.mesh)
-        assert_valid_mesh(region.refiner(1, max_faces=20_000).result())
+        refined = outcome(lambda: region.refiner(1, max_faces=20_000).result(), region.mesh)
+        if refined is not REFUSED:
+            assert_valid_mesh(refined)
 
 
 @fuzz()

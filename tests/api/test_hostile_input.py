@@ -428,3 +428,11 @@ def test_bounds_of_huge_coordinates_refuse_instead_of_inf():
     with within(60):
         with pytest.raises(schemes.GeometryError, match="the bounds overflow float64"):
             schemes.limit_bounds(big, "butterfly")
+
+
+def test_an_overflowing_curve_names_the_input():
+    """Found by the nightly fuzz run: open curves reflect ghost points
+    (2 p_end - p), which overflow near 1.7e308 (the result had an inf)."""
+    points = np.array([[4.4e307, 5.1e307, 1.38e308], [1.6e307, 1.0e308, 1.24e308]])
+    refuses(schemes.GeometryError, "input's coordinates are too large",
+            lambda: schemes.subdivide_curve(points, kernel=[0, 0, 0, 0, 1, 1]))
