@@ -147,7 +147,7 @@ def _eigen_normal(matrix, points):
     ill-conditioned).  The tangent plane is spanned by the first two
     independent directions in order of slowest decay."""
     nan = np.full(3, np.nan)
-    groups = _spectral_groups(matrix)
+    groups = spectral_groups(matrix)
     if groups is None or abs(groups[0].value - 1.0) > EIGEN_TOL or len(groups[0].basis.T) != 1:
         return nan
     chosen = []
@@ -196,6 +196,22 @@ class _Group:
             return np.eye(self.size)
         step = self.restricted - self.value.real * np.eye(self.size)
         return np.linalg.matrix_power(step, power)
+
+
+_GROUPS = {}           # sector matrix (bytes) -> _spectral_groups: the same for every
+_GROUPS_SIZE = 256     # vertex with the same configuration (positions do not enter S)
+
+
+def spectral_groups(matrix):
+    """``_spectral_groups(matrix)``, cached: many vertices share a sector matrix
+    (every boundary vertex of an n-gon's first level), and its eigen-analysis
+    does not depend on the positions."""
+    key = (matrix.shape, matrix.tobytes())
+    if key not in _GROUPS:
+        if len(_GROUPS) >= _GROUPS_SIZE:
+            _GROUPS.pop(next(iter(_GROUPS)))
+        _GROUPS[key] = _spectral_groups(matrix)
+    return _GROUPS[key]
 
 
 def _spectral_groups(matrix):
