@@ -212,7 +212,10 @@ class PolyMesh:
                   ("edge attribute", self.edge_attributes, self.n_edges, "edges"))
         for kind, values, expected, elements in groups:
             for name, array in values.items():
-                shape = np.shape(array) if not isinstance(array, (str, bytes)) else ()
+                try:
+                    shape = np.shape(array) if not isinstance(array, (str, bytes)) else ()
+                except ValueError:            # a ragged list
+                    shape = ()
                 if len(shape) == 0 or shape[0] != expected:
                     got = f"{shape[0]} values" if len(shape) else f"no rows ({short(array)})"
                     raise GeometryError(f"{kind} {name!r} has {got}, the mesh has "

@@ -22,6 +22,7 @@ from ..core.stencil import LevelStencil, Stencil
 from ..core.topology import Topology
 from ..refiner.refiner import Refiner
 from ..rules.options import check_bool, check_mesh
+from .region import cut
 
 __all__ = ["subdivide_selected", "region_submesh", "selection_mask"]
 
@@ -98,6 +99,20 @@ def region_submesh(pm, selected, *, use_creases=True):
     return sub, region_verts, region_edges, pinned
 
 
+def _check_topology(pm, selected):
+    """What subdivide() refuses anywhere in ``pm`` (the result keeps all of it:
+    a bow-tie the selection would split, a Moebius seam), wire edges allowed;
+    named 'the selected faces: ...' when the selected faces alone have it."""
+    try:
+        Topology.of_mesh(pm, loose_edges=True)
+    except TopologyError as err:
+        try:
+            Topology.of_mesh(cut(pm, selected, attributes=False)[0])
+        except TopologyError as inner:
+            raise TopologyError(f"the selected faces: {inner}") from None
+        raise err from None
+
+
 def selection_mask(selected, n_faces):
     """(F,) bool: the selection, one True or False per face (0 and 1 pass too)."""
     try:
@@ -161,13 +176,11 @@ def subdivide_selected(pm, selected, scheme, levels=1, *, boundary="edge_only",
                           f"{short(progress)}")
     use_creases = check_bool(use_creases, "use_creases")
     selected = selection_mask(selected, pm.n_faces)
-    # what subdivide() refuses anywhere in the mesh (the result keeps it all);
-    # loose (wire) edges stay as they are
-    Topology.of_mesh(pm, loose_edges=True)
+    if not selected.any():
+        raise GeometryError("no face is selected")
+    _check_topology(pm, selected)
     sub, region_verts, region_edges, pinned = region_submesh(
         pm, selected, use_creases=use_creases)
-    if sub.n_faces == 0:
-        raise GeometryError("no face is selected")
     report(0.05)
     try:
         refiner = Refiner(sub, scheme, levels, boundary=boundary, limit=limit,
