@@ -203,12 +203,16 @@ class RecordingLayout:
 
     use_property_split = False
 
-    def __init__(self, props=None, operators=None):
+    def __init__(self, props=None, operators=None, labels=None):
         self.props = [] if props is None else props
         self.operators = [] if operators is None else operators
+        self.labels = [] if labels is None else labels   # the text of every label
 
     def __getattr__(self, name):
-        return lambda *args, **kwargs: RecordingLayout(self.props, self.operators)
+        return lambda *args, **kwargs: RecordingLayout(self.props, self.operators, self.labels)
+
+    def label(self, *, text="", **kwargs):
+        self.labels.append(text)
 
     def prop(self, data, name, **kwargs):
         assert hasattr(data, name), name

@@ -1,20 +1,22 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""What each result object was last computed from, and the live modifier's
+"""What each helper object was last computed from, and the live modifier's
 state: the NumPy cache of the last input (the cage PolyMesh, the Refiner or
 tessellator built from it) and the test that tells a position-only edit from
-any other change."""
+any other change.  Entries are keyed by the objects' ``session_uid``, which
+Blender never gives to another ID in the session (names are reused)."""
 
 import bpy
 import numpy as np
 
 __all__ = ["Entry", "State", "state", "same_except_positions", "same_cage", "arrays_equal",
-           "is_render_stale"]
+           "is_render_stale", "result_entry"]
 
 
 class Entry:
     """What one result object was last computed from."""
 
-    def __init__(self):
+    def __init__(self, owner):
+        self.owner = owner      # session_uid of the object the entry belongs to
         self.cage = None        # PolyMesh the result was computed from
         self.key = None         # settings the refiner was built with
         self.refiner = None
@@ -38,25 +40,37 @@ class State:
     """The live modifier's state in this Blender session (never saved)."""
 
     def __init__(self):
-        self.entries = {}       # result object name -> Entry
-        self.pending = {}       # cage object name -> True when a full update is due
-        self.render_stale = set()
+        self.entries = {}       # key (object session_uid first) -> Entry
+        self.pending = {}       # cage session_uid -> True when a full update is due
+        self.render_stale = set()   # cage session_uids
         self.busy = False
         self.rendering = False
         self.timing = {}        # last update's timings (seconds), for the panel and bench
         self.camera_key = None  # adaptive: the camera state last seen by the handler
+        self.signatures = {}    # cage session_uid -> settings and stack it was seen with
+        self.carrier_counts = {}    # cage session_uid -> carriers it was seen with
+        self.object_count = 0   # objects in the file when the handler last looked
+        self.migrated = False   # the open file was checked for older carriers
 
-    def entry(self, name):
-        return self.entries.setdefault(name, Entry())
+    def entry(self, key, obj):
+        """The entry ``key`` (a tuple), created for ``obj`` if missing."""
+        entry = self.entries.get(key)
+        if entry is None:
+            entry = self.entries[key] = Entry(obj.session_uid)
+        return entry
 
     def forget(self):
         self.entries.clear()
         self.pending.clear()
         self.render_stale.clear()
+        self.signatures.clear()
+        self.carrier_counts.clear()
+        self.migrated = False
 
     def forget_missing(self):
-        for name in [n for n in self.entries if n not in bpy.data.objects]:
-            del self.entries[name]
+        alive = {obj.session_uid for obj in bpy.data.objects}
+        for key in [k for k, entry in self.entries.items() if entry.owner not in alive]:
+            del self.entries[key]
 
     def quiet(self):
         """Block the handlers and setting callbacks while we write."""
@@ -66,9 +80,14 @@ class State:
 state = State()
 
 
+def result_entry(obj):
+    """What the result object ``obj`` was last computed from (None: never)."""
+    return state.entries.get(("result", obj.session_uid))
+
+
 def is_render_stale(obj):
     """True when the cage's render results wait for a refresh (the UI is busy)."""
-    return obj.name in state.render_stale
+    return obj.session_uid in state.render_stale
 
 
 def same_except_positions(a, b):

@@ -1,25 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Reading the cage: the object's own mesh (object mode) or its edit BMesh
-(edit mode), with its relative shape keys mixed in. Modifiers above the
-carrier are not seen (``modifiers_above`` names them, the panel warns)."""
+(edit mode), with its relative shape keys mixed in.  What the modifiers
+above the carrier make of it is ``stack.py``'s."""
 
 import bmesh
 import numpy as np
 
 from ..mesh_io import bmesh_to_polymesh, mesh_to_polymesh, read_vertex_groups
 
-__all__ = ["read_cage", "shape_key_positions", "modifiers_above"]
-
-
-def modifiers_above(cage, mod):
-    """Names of enabled modifiers above ``mod``: the carrier does not see them."""
-    names = []
-    for other in cage.modifiers:
-        if other == mod:
-            break
-        if other.show_viewport or other.show_render:
-            names.append(other.name)
-    return names
+__all__ = ["read_cage", "shape_key_positions"]
 
 
 def read_cage(cage):

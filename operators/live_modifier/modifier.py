@@ -1,16 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """A live modifier's life in the stack: add, apply (its result becomes the
 mesh) and remove, as functions and as the operators the panel and the Add
-Modifier menu run. Every way of ending it leaves no result object behind."""
+Modifier menu run.  Blender's own Apply and remove work as well: the handler
+then removes the helpers no carrier names (``results.collect_orphans``)."""
 
 import bpy
 from bpy.props import StringProperty
 
 from ..common import CONFIRM_FACES, operator_error, scheme_label, scheme_property
 from .cache import state
-from .carrier import VIEWPORT_SOCKET, carrier_group, carriers, is_carrier, set_socket
-from .results import (new_result_object, remove_results, remove_settings, results_of,
-                      settings_of)
+from .carrier import carrier_group, carriers, is_carrier, settings_view
+from .results import collect_orphans
 from .update import error_of, predicted_faces, update_carrier
 
 __all__ = ["add_modifier", "remove_modifier", "apply_modifier",
@@ -25,24 +25,16 @@ def add_modifier(cage, scheme, name=None):
     mod.node_group = carrier_group()
     mod.show_in_editmode = True       # like Subdivision Surface: shown while editing
     with state.quiet():
-        settings = cage.subdivision_schemes_modifiers.add()
-        settings.name = mod.name
-        settings.scheme = scheme
-        settings.viewport_result = new_result_object(cage, mod, "viewport")
-        settings.render_result = new_result_object(cage, mod, "render")
-        set_socket(mod, VIEWPORT_SOCKET, settings.viewport_result)
+        settings_view(mod).scheme = scheme
     update_carrier(cage, mod, render=True)
     return mod
 
 
 def remove_modifier(cage, mod):
-    """Remove a live modifier, its settings and its result objects."""
-    results = results_of(mod)
-    settings = settings_of(mod)
+    """Remove a live modifier and its helper objects."""
     with state.quiet():
-        remove_settings(cage, settings)
         cage.modifiers.remove(mod)
-    remove_results(results)
+        collect_orphans()
 
 
 def apply_modifier(cage, mod):
@@ -52,16 +44,13 @@ def apply_modifier(cage, mod):
     error = error_of(mod)
     if error:
         return f"{mod.name}: {error}"
-    results = results_of(mod)
-    settings = settings_of(mod)
     name = mod.name
     with state.quiet(), bpy.context.temp_override(object=cage, active_object=cage):
         try:
             bpy.ops.object.modifier_apply(modifier=name)
         except RuntimeError as err:          # e.g. "cannot be applied to multi-user data"
             return f"{name}: {operator_error(err)}"
-        remove_settings(cage, settings)
-    remove_results(results)
+        collect_orphans()
     return None
 
 
@@ -118,9 +107,9 @@ class OBJECT_OT_subdivision_schemes_apply_modifier(_NamedCarrier, bpy.types.Oper
 
     def invoke(self, context, event):
         mod = self.carrier(context)
-        settings = settings_of(mod) if mod is not None else None
-        if settings is not None:
-            faces = predicted_faces(context.object, settings, settings.levels)
+        if mod is not None:
+            settings = settings_view(mod)
+            faces = predicted_faces(context.object, mod, settings, settings.levels)
             if faces is not None and faces > CONFIRM_FACES:
                 return context.window_manager.invoke_confirm(
                     self, event, title="Apply a heavy result?",

@@ -1,105 +1,124 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The live modifier's settings, stored on the cage object.
+"""The live modifier's settings: inputs of its Geometry Nodes modifier.
 
-``SubdivisionSchemesSettings`` is one entry of the object's collection
-``subdivision_schemes_modifiers`` (named after its modifier), so the
-settings are saved, undone and animated with the cage (hidden objects'
-animation is not evaluated); changing one schedules an update.
-``SubdivisionSchemesResult`` marks a hidden result object and its cage.
+Every setting is an input socket of the carrier node group (``SETTINGS``), so
+it sits in the modifier's own box, and Blender copies, renames, applies,
+removes, animates, links and overrides it with the modifier.  The handler
+reads them; ``CarrierSettings`` is the Python view of one modifier's inputs
+(reading and writing them by name).  ``SubdivisionSchemesResult`` marks the
+hidden helper objects (results and stack inputs) and names their cage.
 """
 
+from dataclasses import dataclass, field
+
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty
+from bpy.props import BoolProperty, StringProperty
 
 from ... import schemes
-from ..common import (boundary_property, levels_property, limit_surface_property,
-                      scheme_option_names, scheme_property, use_creases_property,
-                      uv_smooth_property)
-from .cache import state
-from .scheduling import schedule
+from ..common import (BOUNDARY_ITEMS, MAX_LEVELS, SCHEME_ITEMS, UV_SMOOTH_ITEMS,
+                      scheme_option_names)
 
-__all__ = ["SubdivisionSchemesResult", "SubdivisionSchemesSettings", "classes"]
+__all__ = ["Setting", "SETTINGS", "SETTING_NAMES", "PANELS", "CarrierSettings",
+           "SubdivisionSchemesResult", "classes"]
 
 
-def _on_setting_changed(self, context):
-    if not state.busy:
-        schedule(self.id_data, full=True)
+@dataclass(frozen=True)
+class Setting:
+    """One input of the carrier: ``key`` is its Python name, ``label`` the
+    socket's name in the modifier box."""
+    key: str
+    label: str
+    kind: str                    # "MENU", "INT", "FLOAT" or "BOOLEAN"
+    default: object
+    description: str
+    panel: str = ""              # "" or the name of the panel it sits in
+    items: tuple = ()            # MENU: (value, label, description)
+    limits: dict = field(default_factory=dict)   # min_value, max_value
 
 
-def _setting(prop, *args, **kwargs):
-    """A property (``bpy.props`` or a ``common`` one) that schedules an update."""
-    return prop(*args, update=_on_setting_changed, **kwargs)
+BETA_ITEMS = (("loop", "Loop", "Loop's original vertex weight"),
+              ("warren", "Warren", "Warren's simplified vertex weight"))
+VARIANT_ITEMS = (("modified", "Modified", "Zorin, Schröder and Sweldens 1996"),
+                 ("classic", "Classic", "Dyn, Levin and Gregory 1990"))
+WEIGHT_ITEMS = (("doo_sabin", "Doo-Sabin", "Doo and Sabin's weights"),
+                ("catmull_clark", "Catmull-Clark", "Catmull and Clark's weights"))
+OPTIONS, ADVANCED, ADAPTIVE = "Scheme Options", "Advanced", "Adaptive"
+PANELS = (OPTIONS, ADVANCED, ADAPTIVE)
+
+SETTINGS = (
+    Setting("scheme", "Scheme", "MENU", "catmull_clark", "Subdivision scheme",
+            items=SCHEME_ITEMS),
+    Setting("levels", "Levels Viewport", "INT", 1, "Number of subdivisions in the viewport",
+            limits={"min_value": 0, "max_value": MAX_LEVELS}),
+    Setting("render_levels", "Render", "INT", 2, "Number of subdivisions when rendering",
+            limits={"min_value": 0, "max_value": MAX_LEVELS}),
+    Setting("use_limit_surface", "Use Limit Surface", "BOOLEAN", False,
+            "Place vertices on the scheme's limit surface"),
+    Setting("triangulate", "Triangulate", "BOOLEAN", True,
+            "Triangulate quads and n-gons first (triangle schemes)", OPTIONS),
+    Setting("quadrangulate", "Quadrangulate", "BOOLEAN", True,
+            "Split non-quads into quads first (Kobbelt)", OPTIONS),
+    Setting("loop_beta", "Loop Beta", "MENU", "loop", "Loop's vertex weight formula",
+            OPTIONS, BETA_ITEMS),
+    Setting("butterfly_tension", "Butterfly Tension", "FLOAT", 0.0,
+            "Butterfly tension w (0: the modified butterfly)", OPTIONS,
+            limits={"min_value": -1.0 / 16.0, "max_value": 1.0 / 8.0}),
+    Setting("butterfly_variant", "Butterfly Variant", "MENU", "modified",
+            "Butterfly rule set", OPTIONS, VARIANT_ITEMS),
+    Setting("kobbelt_tension", "Kobbelt Tension", "FLOAT", 1.0 / 16.0,
+            "Kobbelt's 4-point tension w", OPTIONS,
+            limits={"min_value": 0.0, "max_value": (5 ** 0.5 - 1) / 8}),
+    Setting("doo_sabin_weights", "Doo-Sabin Weights", "MENU", "doo_sabin",
+            "Doo-Sabin's corner point weights", OPTIONS, WEIGHT_ITEMS),
+    Setting("use_creases", "Use Creases", "BOOLEAN", True,
+            "Use the mesh's edge and vertex creases", ADVANCED),
+    Setting("boundary", "Boundary Smooth", "MENU", "edge_only",
+            "Controls how open boundaries are smoothed", ADVANCED, BOUNDARY_ITEMS),
+    Setting("uv_smooth", "UV Smooth", "MENU", "preserve_boundaries",
+            "How UV maps are smoothed (schemes with face-varying smoothing)", ADVANCED,
+            UV_SMOOTH_ITEMS),
+    Setting("use_adaptive", "Adaptive (Camera)", "BOOLEAN", False,
+            "Viewport: refine by projected size in the active camera, on the limit "
+            "surface, crack-free (Catmull-Clark and Loop)", ADAPTIVE),
+    Setting("adaptive_pixels", "Pixel Tolerance", "FLOAT", 8.0,
+            "Largest projected size of a face, in pixels", ADAPTIVE,
+            limits={"min_value": 0.1, "max_value": 1000.0}),
+    Setting("adaptive_max_level", "Max Level", "INT", 4, "Finest adaptive level", ADAPTIVE,
+            limits={"min_value": 0, "max_value": MAX_LEVELS}),
+)
+SETTING_NAMES = tuple(setting.key for setting in SETTINGS)
+_BY_KEY = {setting.key: setting for setting in SETTINGS}
 
 
-class SubdivisionSchemesResult(bpy.types.PropertyGroup):
-    """Marks a hidden result object and the cage it belongs to."""
+class CarrierSettings:
+    """A carrier modifier's settings by name (``settings.levels = 2``): reads
+    and writes the modifier's inputs through ``carrier.py``."""
 
-    is_result: BoolProperty(default=False, options={'HIDDEN'})
-    owner: PointerProperty(type=bpy.types.Object, options={'HIDDEN'},
-                           description="The cage object whose modifier this serves")
+    def __init__(self, mod, read, write):
+        object.__setattr__(self, "modifier", mod)
+        object.__setattr__(self, "_read", read)
+        object.__setattr__(self, "_write", write)
 
+    def __getattr__(self, key):
+        if key not in _BY_KEY:
+            raise AttributeError(f"a Subdivision Schemes modifier has no setting {key!r}")
+        return self._read(self.modifier, _BY_KEY[key])
 
-class SubdivisionSchemesSettings(bpy.types.PropertyGroup):
-    """Settings of one live modifier, in the cage object's collection
-    ``subdivision_schemes_modifiers`` (named after the modifier), so that they
-    are saved, undone and animated with the cage."""
+    def __setattr__(self, key, value):
+        if key not in _BY_KEY:
+            raise AttributeError(f"a Subdivision Schemes modifier has no setting {key!r}")
+        self._write(self.modifier, _BY_KEY[key], value)
 
-    viewport_result: PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
-    render_result: PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
+    def values(self):
+        """{key: value} of every setting (one read of each input)."""
+        return {key: getattr(self, key) for key in SETTING_NAMES}
 
-    scheme: _setting(scheme_property, "Subdivision scheme")
-    levels: _setting(levels_property, "Number of subdivisions in the viewport",
-                     name="Levels Viewport", min=0)
-    render_levels: _setting(levels_property, "Number of subdivisions when rendering",
-                            name="Render", default=2, min=0)
-    use_creases: _setting(use_creases_property)
-    boundary: _setting(boundary_property, "How open boundaries are smoothed")
-    uv_smooth: _setting(uv_smooth_property,
-                        "How UV maps are smoothed (schemes with face-varying smoothing)")
-    use_limit_surface: _setting(limit_surface_property)
-    # Adaptive: the viewport result tessellated on the limit surface from the
-    # active camera (Catmull-Clark and Loop; operators/adaptive.py).
-    use_adaptive: _setting(BoolProperty, name="Adaptive (Camera)", default=False,
-                           description="Viewport: refine by projected size in the active "
-                                       "camera, on the limit surface, crack-free "
-                                       "(Catmull-Clark and Loop)")
-    adaptive_pixels: _setting(FloatProperty, name="Pixel Tolerance", default=8.0, min=0.1,
-                              soft_max=64.0,
-                              description="Largest projected size of a face, in pixels")
-    adaptive_max_level: _setting(levels_property, "Finest adaptive level", name="Max Level",
-                                 default=4, min=0)
-    # Scheme options: "<scheme>_<option>" where the default differs per scheme
-    # (see option_property).
-    triangulate: _setting(BoolProperty, name="Triangulate", default=True,
-                          description="Triangulate quads and n-gons first (triangle schemes)")
-    quadrangulate: _setting(BoolProperty, name="Quadrangulate", default=True,
-                            description="Split non-quads into quads first (Kobbelt)")
-    loop_beta: _setting(EnumProperty, name="Beta", default="loop",
-                        items=(("loop", "Loop", "Loop's original vertex weight"),
-                               ("warren", "Warren", "Warren's simplified vertex weight")),
-                        description="Vertex weight formula")
-    butterfly_tension: _setting(FloatProperty, name="Tension", default=0.0,
-                                soft_min=-0.0625, soft_max=0.1,
-                                description="Butterfly tension w (0: modified butterfly)")
-    butterfly_variant: _setting(EnumProperty, name="Variant", default="modified",
-                                items=(("modified", "Modified", "Zorin et al. 1996"),
-                                       ("classic", "Classic", "Dyn, Levin, Gregory 1990")),
-                                description="Butterfly rule set")
-    kobbelt_tension: _setting(FloatProperty, name="Tension", default=1.0 / 16.0,
-                              min=0.0, max=(5 ** 0.5 - 1) / 8,
-                              description="Kobbelt's 4-point tension w")
-    doo_sabin_weights: _setting(EnumProperty, name="Weights", default="doo_sabin",
-                                items=(("doo_sabin", "Doo-Sabin", "Doo-Sabin's weights"),
-                                       ("catmull_clark", "Catmull-Clark",
-                                        "Catmull-Clark's weights")),
-                                description="Corner point weights")
-
-    # ------------------------------------------------------------ reading
+    # ------------------------------------------------------------ derived
     def option_property(self, option):
-        """The property that holds the scheme's option ``option``:
+        """The setting that holds the scheme's option ``option``:
         "<scheme>_<option>" when that exists, else "<option>"."""
         own = f"{self.scheme}_{option}"
-        return own if own in SubdivisionSchemesSettings.__annotations__ else option
+        return own if own in _BY_KEY else option
 
     def scheme_options(self):
         """The scheme's own options, read from the settings."""
@@ -133,9 +152,18 @@ class SubdivisionSchemesSettings(bpy.types.PropertyGroup):
         """True when the render result differs from the viewport one."""
         return self.render_levels != self.levels or self.uses_adaptive()
 
-    def copy_settings_from(self, source):
-        for name in SubdivisionSchemesSettings.__annotations__:
-            setattr(self, name, getattr(source, name))
+
+class SubdivisionSchemesResult(bpy.types.PropertyGroup):
+    """Marks a hidden helper object of a carrier: its result (``role``
+    "viewport" or "render") or the input it evaluates the modifiers above the
+    carrier on ("viewport_input", "render_input").  ``owner_name`` is the cage's
+    name when it was last claimed: a name, not a pointer, so the helper does
+    not keep a deleted cage alive."""
+
+    is_result: BoolProperty(default=False, options={'HIDDEN'})
+    role: StringProperty(default="", options={'HIDDEN'})
+    owner_name: StringProperty(default="", options={'HIDDEN'},
+                          description="The cage object whose modifier this serves")
 
 
-classes = (SubdivisionSchemesResult, SubdivisionSchemesSettings)
+classes = (SubdivisionSchemesResult,)

@@ -160,10 +160,10 @@ def test_moving_vertices_reuses_the_stencils(live, mesh_io):
     mod = live.add_modifier(obj, "catmull_clark")
     live.settings_of(mod).levels = 2
     viewport, _ = live.result_objects(mod)
-    refiner = live.cache.state.entries[viewport.name].refiner
+    refiner = live.result_entry(viewport).refiner
     moved = move_vertices(obj)
     assert live.cache.state.timing["action"] == "positions"
-    assert live.cache.state.entries[viewport.name].refiner is refiner
+    assert live.result_entry(viewport).refiner is refiner
     assert_same(evaluated(obj), core_result(mesh_io, obj, "catmull_clark", 2))
     theirs = builtin_subsurf(obj, 2)
     ours = evaluated(obj)
@@ -378,8 +378,8 @@ def test_duplicated_modifier_gets_its_own_results(live):
     assert live.result_objects(first)[0] != live.result_objects(second)[0]
     live.settings_of(second).levels = 2
     assert live.settings_of(first).levels == 1
-    # second runs on the first's output? no: each reads the cage (stated)
-    assert len(evaluated(obj)[1]) == 6 * 2 * 16
+    # the second refines what reaches it: the first's result (Loop once, then twice)
+    assert len(evaluated(obj)[1]) == 6 * 2 * 4 * 16
 
 
 def test_shape_keys_are_mixed_like_blender(live):
@@ -408,12 +408,14 @@ def test_shape_keys_are_mixed_like_blender(live):
     assert_matches_builtin(ours, theirs)
 
 
-def test_modifiers_above_are_ignored_and_named(live, mesh_io):
+def test_modifiers_above_are_named(live):
     obj = add_object("cube")
     obj.modifiers.new("Bevel", "BEVEL")
+    hidden = obj.modifiers.new("Hidden", "SOLIDIFY")
+    hidden.show_viewport = False
     mod = live.add_modifier(obj, "loop")
-    assert live.modifiers_above(obj, mod) == ["Bevel"]
-    assert_same(evaluated(obj), core_result(mesh_io, obj, "loop", 1))
+    assert [m.name for m in live.modifiers_above(obj, mod)] == ["Bevel"]
+    assert [m.name for m in live.modifiers_above(obj, mod, render=True)] == ["Bevel", "Hidden"]
 
 
 def test_refused_cage_shows_error_and_keeps_the_cage(live, mesh_io):
@@ -499,11 +501,11 @@ def test_ui_edits_are_debounced_into_one_update(live, mesh_io, monkeypatch):
     try:
         for seed in range(3):
             move_vertices(obj, seed=seed)
-        assert calls == [] and obj.name in live.cache.state.pending
+        assert calls == [] and obj.session_uid in live.cache.state.pending
         assert bpy.app.timers.is_registered(live.scheduling.flush)
         live.scheduling.flush()
         assert calls == [None]
-        assert obj.name in live.cache.state.render_stale     # render levels 2 != 1
+        assert obj.session_uid in live.cache.state.render_stale     # render levels 2 != 1
         live.scheduling.flush_render()
         assert calls == [None, True] and not live.cache.state.render_stale
     finally:
@@ -519,7 +521,7 @@ def test_animated_levels_follow_the_frame(live):
     obj = add_object("cube")
     mod = live.add_modifier(obj, "catmull_clark")
     settings = live.settings_of(mod)
-    path = f'subdivision_schemes_modifiers["{mod.name}"].levels'
+    path = live.setting_path(mod, "levels")      # the modifier input's RNA path
     settings.levels = 1
     obj.keyframe_insert(path, frame=1)
     settings.levels = 3
@@ -531,17 +533,27 @@ def test_animated_levels_follow_the_frame(live):
     assert len(evaluated(obj)[1]) == 6 * 64
 
 
-def test_panel_draws_only_existing_properties(live, installed_extension):
-    """The panel's layout calls name real settings (a recording layout)."""
+def test_panel_draws_the_state_and_the_modifier_box_the_settings(live, installed_extension):
+    """The panel (a recording layout) shows the face count and the modifiers
+    above; every setting is an input of the modifier, with the scheme's
+    options, so Blender draws them in the modifier's own box."""
     ui = importlib.import_module(f"{installed_extension}.ui")
     obj = add_object("cube")
+    obj.modifiers.new("Mirror", "MIRROR")
     layout = RecordingLayout()
     for scheme in schemes.SCHEMES:
         mod = live.add_modifier(obj, scheme)
         ui.modifier_panel.draw_carrier(layout, bpy.context, obj, mod)
+        assert live.settings_of(mod).scheme == scheme
         live.remove_modifier(obj, mod)
-    assert {"levels", "render_levels", "uv_smooth", "butterfly_tension",
-            "kobbelt_tension", "loop_beta", "triangulate"} <= set(layout.props)
+    assert any("faces" in text for text in layout.labels)
+    assert any("Mirror" in text for text in layout.labels)
+    names = {item.name for item in live.carrier.carrier_group().interface.items_tree}
+    for setting in live.SETTINGS:
+        assert setting.label in names
+    for scheme in schemes.SCHEMES:
+        for option in schemes.catalog.get_scheme(scheme).options:
+            assert any(s.key in (option, f"{scheme}_{option}") for s in live.SETTINGS)
 
 
 def test_vertex_groups_reach_the_evaluated_mesh_and_apply(live, mesh_io):

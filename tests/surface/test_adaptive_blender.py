@@ -242,6 +242,6 @@ def test_live_modifier_adaptive_keeps_uvs_and_vertex_groups(addon, live):
     settings.adaptive_max_level, settings.adaptive_pixels = 3, 8.0
     settings.use_adaptive = True              # background: updates now
     bpy.context.view_layer.update()
-    result = settings.viewport_result
+    result = live.owned_results(mod)[0]
     assert len(result.data.polygons) > 288 * 4
     check_carried(addon, result, result.data, uv_before)
