@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The live modifier against Blender's Subdivision Surface modifier, same cage.
 
-    .venv/bin/python bench/bench_live_modifier.py [--quick] [--repeat N]
+    .venv/bin/python bench/bench_live_modifier.py [--quick] [--repeat N] [--above mirror]
 
 The extension is built and installed into a throwaway user folder, then a
 closed 100 x 100 torus (10k quads) gets either Blender's SUBSURF modifier
 (limit surface off, and on: Blender's default) or a Subdivision Schemes
-Catmull-Clark modifier (limit off), levels 1-3. Timed, best of N (5; 3 with
+Catmull-Clark modifier (limit off), levels 1-3: on the bare cage, and below a
+Mirror (the torus moved off the mirror plane, so 20k quads reach the
+subdivision; ``--above`` picks one of the two).  Timed, best of N (5; 3 with
 --quick):
 
 edit (object mode)
@@ -64,7 +66,7 @@ def install_extension():
     return importlib.import_module(f"{module}.operators.live_modifier")
 
 
-def new_cage(pm):
+def new_cage(pm, above):
     bpy.ops.wm.read_homefile(use_factory_startup=True, use_empty=True)
     me = bpy.data.meshes.new("torus")
     me.from_pydata(pm.positions.tolist(), [], [list(f) for f in pm.faces()])
@@ -73,6 +75,8 @@ def new_cage(pm):
     bpy.context.scene.collection.objects.link(obj)
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
+    if above == "mirror":
+        obj.modifiers.new("Mirror", "MIRROR")
     return obj
 
 
@@ -133,9 +137,9 @@ def add_peer(obj, live, kind, levels, limit):
     evaluate(obj)
 
 
-def run_case(pm, live, kind, levels, limit, action, repeat):
+def run_case(pm, live, kind, levels, limit, action, repeat, above):
     best = np.inf
-    obj = new_cage(pm)
+    obj = new_cage(pm, above)
     add_peer(obj, live, kind, levels, limit)
     if action == "edit mode":
         bpy.ops.object.mode_set(mode='EDIT')
@@ -156,24 +160,29 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--repeat", type=int, default=None)
+    parser.add_argument("--above", choices=("none", "mirror"), action="append",
+                        help="what is above the subdivision (default: both, in turn)")
     args = parser.parse_args()
     repeat = args.repeat or (3 if args.quick else 5)
     live = install_extension()
     pm = torus_grid(100, 100)
-    print(f"# live modifier vs SUBSURF, torus {pm.n_faces} quads, best of {repeat}, "
-          f"{platform.machine()}, bpy {bpy.app.version_string}")
-    print(f"{'change':<12} {'L':>2} {'Blender lim off':>16} {'Blender lim on':>15} "
-          f"{'ours CC':>8} {'ratio off':>9} {'ratio on':>9} {'Loop':>8} {'Doo-Sabin':>9}")
-    for action in ("object mode", "edit mode", "topology"):
-        for levels in (1, 2, 3):
-            blender_off = run_case(pm, live, "blender", levels, False, action, repeat)
-            blender_on = run_case(pm, live, "blender", levels, True, action, repeat)
-            ours = run_case(pm, live, "catmull_clark", levels, False, action, repeat)
-            loop = run_case(pm, live, "loop", levels, False, action, repeat)
-            dual = run_case(pm, live, "doo_sabin", levels, False, action, repeat)
-            print(f"{action:<12} {levels:>2} {blender_off:>13.1f} ms {blender_on:>12.1f} ms "
-                  f"{ours:>5.1f} ms {ours / blender_off:>9.2f} {ours / blender_on:>9.2f} "
-                  f"{loop:>5.1f} ms {dual:>6.1f} ms", flush=True)
+    pm.positions[:, 0] += 2.0          # off the mirror plane: a Mirror makes two tori
+    for above in args.above or ("none", "mirror"):
+        print(f"# live modifier vs SUBSURF, torus {pm.n_faces} quads, above: {above}, "
+              f"best of {repeat}, {platform.machine()}, bpy {bpy.app.version_string}")
+        print(f"{'change':<12} {'L':>2} {'Blender lim off':>16} {'Blender lim on':>15} "
+              f"{'ours CC':>8} {'ratio off':>9} {'ratio on':>9} {'Loop':>8} {'Doo-Sabin':>9}")
+        for action in ("object mode", "edit mode", "topology"):
+            for levels in (1, 2, 3):
+                case = dict(action=action, repeat=repeat, above=above)
+                blender_off = run_case(pm, live, "blender", levels, False, **case)
+                blender_on = run_case(pm, live, "blender", levels, True, **case)
+                ours = run_case(pm, live, "catmull_clark", levels, False, **case)
+                loop = run_case(pm, live, "loop", levels, False, **case)
+                dual = run_case(pm, live, "doo_sabin", levels, False, **case)
+                print(f"{action:<12} {levels:>2} {blender_off:>13.1f} ms "
+                      f"{blender_on:>12.1f} ms {ours:>5.1f} ms {ours / blender_off:>9.2f} "
+                      f"{ours / blender_on:>9.2f} {loop:>5.1f} ms {dual:>6.1f} ms", flush=True)
 
 
 if __name__ == "__main__":
