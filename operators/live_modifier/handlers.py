@@ -42,24 +42,23 @@ def signature(cage):
 def on_depsgraph_update(scene, depsgraph):
     if state.busy or rendering_now() or is_stack_scene(scene):
         return
-    if not state.migrated:
-        _migrate()
-    # Read the update list before anything runs: an update may remove helper
-    # objects the list still names (background mode updates at once).
-    updates = [(u.id.original, u.is_updated_geometry, u.is_updated_transform)
-               for u in depsgraph.updates]
-    meshes, touched = set(), set()
-    for data, geometry, _transform in updates:
+    # Copy the update list into plain values before anything runs: an update
+    # or the migration may remove data-blocks it names (background mode runs
+    # them at once).  Only mesh objects are kept, which neither removes.
+    meshes, touched, objects = set(), set(), []
+    for update_ in depsgraph.updates:
+        data = update_.id.original
         touched.add(data.session_uid)
-        if isinstance(data, bpy.types.Mesh) and geometry:
+        if isinstance(data, bpy.types.Mesh) and update_.is_updated_geometry:
             meshes.add(data.session_uid)
         elif isinstance(data, bpy.types.Key) and data.user is not None:
             meshes.add(data.user.session_uid)
-    due, moved = [], set()
+        elif isinstance(data, bpy.types.Object) and data.type == 'MESH':
+            objects.append((data, update_.is_updated_geometry, update_.is_updated_transform))
+    due = _migrate() if not state.migrated else []
+    moved = set()
     vanished = len(bpy.data.objects) < state.object_count
-    for obj, geometry, transform in updates:
-        if not isinstance(obj, bpy.types.Object) or obj.type != 'MESH':
-            continue
+    for obj, geometry, transform in objects:
         if is_helper(obj) or not is_local(obj):
             continue
         count = len(carriers(obj))
@@ -160,19 +159,19 @@ def on_file_or_undo(*args):
     Files of an older version get this version's carrier; helpers nothing
     names any more (an undone removal redone) go."""
     state.forget()
-    _migrate()
+    for cage in _migrate():
+        schedule(cage, full=True)
     state.object_count = len(bpy.data.objects)
     schedule_cleanup()
 
 
 def _migrate():
     """Bring the open file's carriers of an older version to this one (once per
-    file: at its load, or at the first update after the add-on was enabled)."""
+    file: at its load, or at the first update after the add-on was enabled);
+    returns the cages to update."""
     state.migrated = True
     with state.quiet():
-        cages = migrate_file()
-    for cage in cages:
-        schedule(cage, full=True)
+        return migrate_file()
 
 
 HANDLERS = (("depsgraph_update_post", on_depsgraph_update),
