@@ -25,13 +25,14 @@ class Stencil:
     each block's sum is written straight into its rows.
     """
 
-    __slots__ = ("blocks", "n_rows", "n_cols", "_flat")
+    __slots__ = ("blocks", "n_rows", "n_cols", "_flat", "_coalesced")
 
     def __init__(self, rows, cols, weights, n_rows, n_cols):
         self.n_rows = int(n_rows)
         self.n_cols = int(n_cols)
         self.blocks = [_block(rows, cols, weights, 0, self.n_rows)]
         self._flat = None
+        self._coalesced = None      # (tolerance) when made by ``coalesced``
 
     @classmethod
     def concatenate(cls, parts, n_rows, n_cols):
@@ -56,9 +57,9 @@ class Stencil:
     def _coordinates(self):
         if self._flat is None:
             if len(self.blocks) == 1 and self.blocks[0][0] == 0:
-                _, _, rows, cols, weights = self.blocks[0]
+                _, _, rows, cols, weights, _ = self.blocks[0]
             else:
-                rows = np.concatenate([start + local for start, _, local, _, _ in self.blocks])
+                rows = np.concatenate([block[0] + block[2] for block in self.blocks])
                 cols = np.concatenate([block[3] for block in self.blocks])
                 weights = np.concatenate([block[4] for block in self.blocks])
             self._flat = (rows, cols, weights)
@@ -92,23 +93,42 @@ class Stencil:
         return self.apply_columns(columns).T.reshape((self.n_rows,) + values.shape[1:])
 
     def apply_columns(self, columns):
-        """S applied to each row of ``columns`` (k, n_cols) -> (k, n_rows)."""
+        """S applied to each row of ``columns`` (k, n_cols) -> (k, n_rows).
+
+        A block whose rows come in order, ``group`` entries per row, sums its
+        terms per row by slicing (one entry per row is a plain gather and
+        multiply); other blocks sum theirs with ``bincount``.  Either way each
+        row's terms are added in entry order, so the results are the same."""
         out = np.zeros((columns.shape[0], self.n_rows), dtype=REAL)
-        for start, count, rows, cols, weights in self.blocks:
+        for start, count, rows, cols, weights, group in self.blocks:
             target = out[:, start:start + count]
             for k, column in enumerate(columns):
-                target[k] += np.bincount(rows, weights * column[cols], minlength=count)
+                terms = weights * column[cols]
+                if group == 1:
+                    target[k] += terms
+                elif group:
+                    terms = terms.reshape(count, group)
+                    total = terms[:, 0].copy()
+                    for j in range(1, group):
+                        total += terms[:, j]
+                    target[k] += total
+                else:
+                    target[k] += np.bincount(rows, terms, minlength=count)
         return out
 
     def coalesced(self, tolerance=0.0):
         """The same matrix with one entry per (row, col), sorted, tiny ones dropped."""
+        if self._coalesced is not None and self._coalesced >= tolerance:
+            return self
         keys = self.rows * INDEX(max(self.n_cols, 1)) + self.cols
         unique, inverse = np.unique(keys, return_inverse=True)
         weights = np.bincount(inverse.reshape(-1), self.weights, minlength=len(unique))
         keep = np.abs(weights) > tolerance
         unique, weights = unique[keep], weights[keep]
-        return Stencil(unique // max(self.n_cols, 1), unique % max(self.n_cols, 1),
-                       weights, self.n_rows, self.n_cols)
+        out = Stencil(unique // max(self.n_cols, 1), unique % max(self.n_cols, 1),
+                      weights, self.n_rows, self.n_cols)
+        out._coalesced = tolerance
+        return out
 
     def compose(self, first):
         """The stencil of ``self`` applied after ``first``: (self @ first)."""
@@ -200,8 +220,25 @@ class LevelStencil:
 
 
 def _block(rows, cols, weights, row_start, row_count):
-    return (int(row_start), int(row_count), np.ascontiguousarray(rows, dtype=INDEX),
-            np.ascontiguousarray(cols, dtype=INDEX), np.ascontiguousarray(weights, dtype=REAL))
+    """(row_start, row_count, local rows, cols, weights, group): ``group`` is g
+    when the rows are 0, ..., 0, 1, ..., 1, ... with g entries each, else 0."""
+    rows = np.ascontiguousarray(rows, dtype=INDEX)
+    return (int(row_start), int(row_count), rows, np.ascontiguousarray(cols, dtype=INDEX),
+            np.ascontiguousarray(weights, dtype=REAL), _row_group(rows, int(row_count)))
+
+
+def _row_group(rows, count):
+    """g when ``rows`` is each of 0 .. count - 1 g times in order (g <= 8), else 0."""
+    if count == 0 or len(rows) % count or not 0 < len(rows) // count <= 8:
+        return 0
+    group = len(rows) // count
+    if rows[0] != 0 or rows[-1] != count - 1:
+        return 0
+    if group == 1:
+        return 1 if bool((np.diff(rows) == 1).all()) else 0
+    grouped = rows.reshape(count, group)
+    in_order = (np.diff(grouped[:, 0]) == 1).all() and (grouped == grouped[:, :1]).all()
+    return group if in_order else 0
 
 
 def compose_levels(levels):

@@ -124,6 +124,36 @@ def test_concatenate_places_blocks_by_their_row_ranges():
     assert np.allclose(stencil.row_sums(), expected.sum(axis=1), atol=1e-12)
 
 
+@pytest.mark.parametrize("group", [1, 2, 4, 7])
+def test_blocks_with_rows_in_order_apply_as_the_dense_product(group):
+    """Rows 0, 0, 1, 1, ... (``group`` entries each, the face-point and
+    one-entry-per-row layouts) take the sliced path; near misses (one row out
+    of order, a row with one entry too few) take bincount; all equal D @ x."""
+    rng = np.random.default_rng(group)
+    count, n_cols = 9, 12
+    rows = np.repeat(np.arange(count), group)
+    swapped = rows.copy()
+    swapped[[0, -1]] = swapped[[-1, 0]]
+    short = rows[1:]
+    for block_rows in (rows, swapped, short):
+        cols = rng.integers(0, n_cols, len(block_rows))
+        weights = rng.normal(size=len(block_rows))
+        stencil = Stencil.concatenate([(block_rows, cols, weights, 3, count)], 15, n_cols)
+        expected = dense_of(block_rows + 3, cols, weights, 15, n_cols)
+        values = rng.normal(size=(n_cols, 3))
+        assert np.allclose(stencil.apply(values), expected @ values, atol=1e-12)
+
+
+def test_coalesced_twice_is_the_same_stencil():
+    rng = np.random.default_rng(17)
+    stencil, dense = random_stencil(rng, 15, 13, 80)
+    single = stencil.coalesced()
+    assert single.coalesced() is single
+    loose = single.coalesced(tolerance=0.5)
+    assert loose is not single and np.all(np.abs(loose.weights) > 0.5)
+    assert np.allclose(matrix_of(single), dense, atol=1e-12)
+
+
 def test_coalesced_has_one_sorted_entry_per_position():
     rng = np.random.default_rng(7)
     stencil, dense = random_stencil(rng, 15, 13, 80)
