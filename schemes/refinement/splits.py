@@ -68,21 +68,36 @@ def quad_split(parent):
     out_edge, in_edge = ce, ce[prv]
     face_point = n + n_edges + cf
 
-    corner_verts = np.stack([cv, n + out_edge, face_point, n + in_edge], axis=1).reshape(-1)
-    half_out = 2 * out_edge + (parent.edges[out_edge, 0] != cv)
-    half_in = 2 * in_edge + (parent.edges[in_edge, 0] != cv)
-    corner_edges = np.stack([half_out, 2 * n_edges + corners, 2 * n_edges + prv, half_in],
-                            axis=1).reshape(-1)
+    # each (C, 4) or (E', 2) table is written column by column into one array
+    corner_verts = np.empty((n_corners, 4), INDEX)
+    corner_verts[:, 0] = cv
+    np.add(out_edge, n, out=corner_verts[:, 1])
+    corner_verts[:, 2] = face_point
+    np.add(in_edge, n, out=corner_verts[:, 3])
+    edge_start = parent.edges[:, 0]
+    corner_edges = np.empty((n_corners, 4), INDEX)
+    np.add(2 * out_edge, edge_start[out_edge] != cv, out=corner_edges[:, 0])
+    np.add(corners, 2 * n_edges, out=corner_edges[:, 1])
+    np.add(prv, 2 * n_edges, out=corner_edges[:, 2])
+    np.add(2 * in_edge, edge_start[in_edge] != cv, out=corner_edges[:, 3])
 
-    edge_points = n + np.arange(n_edges, dtype=INDEX)
-    halves = np.stack([parent.edges[:, 0], edge_points, edge_points, parent.edges[:, 1]],
-                      axis=1).reshape(-1, 2)
-    spokes = np.stack([n + out_edge, face_point], axis=1)
-    edges = np.concatenate([halves, spokes])
+    edges = np.empty((2 * n_edges + n_corners, 2), INDEX)
+    halves = edges[:2 * n_edges].reshape(n_edges, 4)
+    halves[:, 0] = edge_start
+    np.add(np.arange(n_edges, dtype=INDEX), n, out=halves[:, 1])
+    halves[:, 2] = halves[:, 1]
+    halves[:, 3] = parent.edges[:, 1]
+    edges[2 * n_edges:, 0] = corner_verts[:, 1]
+    edges[2 * n_edges:, 1] = face_point
 
     child = Topology(n + n_edges + n_faces, 4 * np.arange(n_corners + 1, dtype=INDEX),
-                     corner_verts, edges, corner_edges, check=False)
+                     corner_verts.reshape(-1), edges, corner_edges.reshape(-1), check=False)
     child.uniform_face_size = 4
+    # counts known from the parent (the same integers bincount would give)
+    child.edge_face_count = np.concatenate([np.repeat(parent.edge_face_count, 2),
+                                            np.full(n_corners, 2, INDEX)])
+    child.vertex_edge_count = np.concatenate([parent.vertex_edge_count,
+                                              parent.edge_face_count + 2, parent.face_sizes])
     extra_points = n_edges + n_faces
 
     def edge_origin():
