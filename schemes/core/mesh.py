@@ -68,6 +68,23 @@ class PolyMesh:
 
     # ------------------------------------------------------------------ build
     @classmethod
+    def trusted(cls, positions, face_offsets, corner_verts, edges, corner_edges,
+                edge_creases, vertex_creases, metadata):
+        """A mesh holding arrays this package's own refinement made, as they are:
+        float64 (N, 3) positions, int64 topology, float64 creases in 0..1, all
+        consistent by construction.  Nothing is converted, copied or checked, so
+        this is never for user input (use the constructor, which validates)."""
+        mesh = cls.__new__(cls)
+        mesh.positions = positions
+        mesh.face_offsets, mesh.corner_verts = face_offsets, corner_verts
+        mesh.edges, mesh.corner_edges = edges, corner_edges
+        mesh.edge_creases, mesh.vertex_creases = edge_creases, vertex_creases
+        mesh.uv_maps, mesh.point_attributes, mesh.corner_attributes = {}, {}, {}
+        mesh.face_attributes, mesh.edge_attributes = {}, {}
+        mesh.metadata = dict(metadata)
+        return mesh
+
+    @classmethod
     def from_faces(cls, positions, faces, edge_creases=None, vertex_creases=None,
                    **attributes):
         """Build from positions (N, 3) and faces (a list of index sequences, or (F, k)).

@@ -204,20 +204,26 @@ class Refiner:
 
         ``positions`` are the cage's (default: the cage the refiner was built on)."""
         cage, mesh = self.cage, self.mesh
-        if positions is None:
+        given = positions is not None
+        if not given:
             with np.errstate(over="ignore", invalid="ignore"):     # reported just below
                 positions = self.evaluate(cage.positions)
-            positions = check_finite_result(positions, cage.positions)
+            positions = np.ascontiguousarray(check_finite_result(positions, cage.positions))
         level, topology = self.level, self.level.topology
         edge_creases = sh.sharpness_to_crease(level.edge_s)
         carried = sh.carried_vertex_sharpness(level.vertex_s, topology.edges,
                                               level.edge_s, topology.n_vertices)
-        out = PolyMesh(positions, topology.face_offsets, topology.corner_verts,
-                       edges=topology.edges, corner_edges=topology.corner_edges,
-                       edge_creases=edge_creases,
-                       vertex_creases=sh.sharpness_to_crease(carried),
-                       metadata={**mesh.metadata, **level.metadata,
-                                 "uv_smooth": self.uv_smooth_used}, validate=False)
+        vertex_creases = sh.sharpness_to_crease(carried)
+        metadata = {**mesh.metadata, **level.metadata, "uv_smooth": self.uv_smooth_used}
+        if given:            # the caller's positions: copied and checked as usual
+            out = PolyMesh(positions, topology.face_offsets, topology.corner_verts,
+                           edges=topology.edges, corner_edges=topology.corner_edges,
+                           edge_creases=edge_creases, vertex_creases=vertex_creases,
+                           metadata=metadata, validate=False)
+        else:                # only the refiner's own arrays: not converted or re-checked
+            out = PolyMesh.trusted(positions, topology.face_offsets, topology.corner_verts,
+                                   topology.edges, topology.corner_edges, edge_creases,
+                                   vertex_creases, metadata)
         out.uv_maps = {name: self.evaluate_uv(uv) for name, uv in mesh.uv_maps.items()}
         out.point_attributes = {name: carry_points(self, values, mesh.point_attributes[name])
                                 for name, values in cage.point_attributes.items()}

@@ -24,6 +24,9 @@ def crease_to_sharpness(crease):
 
 def sharpness_to_crease(sharpness):
     """Blender: c = sqrt(0.1 * s) (subdiv_inline.hh sharpness_to_crease)."""
+    sharpness = np.asarray(sharpness, dtype=REAL)
+    if sharpness.ndim == 1 and not sharpness.any():
+        return np.zeros(len(sharpness))
     return np.sqrt(0.1 * np.clip(np.asarray(sharpness, dtype=REAL), 0.0, INFINITE))
 
 
