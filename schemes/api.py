@@ -34,7 +34,7 @@ def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
     limit_normals = check_bool(limit_normals, "limit_normals")
     refiner = Refiner(mesh, scheme, levels, boundary=boundary, limit=limit,
                       use_creases=use_creases, max_faces=max_faces, uv_smooth=uv_smooth,
-                      **scheme_options)
+                      evaluate_cage=True, **scheme_options)
     if refiner.levels == 0:
         out = mesh.copy()
         out.metadata["uv_smooth"] = "none"

@@ -110,7 +110,7 @@ def compute(target, settings, levels, cage_pm, cage_mesh):
             result = cage_pm
         else:
             entry.refiner = schemes.Refiner(cage_pm, settings.scheme, levels,
-                                            **settings.core_options())
+                                            evaluate_cage=True, **settings.core_options())
             result = entry.refiner.result()
     except schemes.SubdivisionError as err:
         entry.refiner, entry.error = None, str(err)

@@ -13,6 +13,8 @@ quadrangulated by one linear quad split) and says where its faces and points
 come from; every operation that refines calls it.
 """
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,17 +72,55 @@ def quadrangulate(mesh):
     return quads, refiner.steps[0]
 
 
+_worker = {"executor": None}          # one thread: the cage's positions, step by step
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=lambda: _worker.update(executor=None))
+
+
+class _CageEvaluation:
+    """The cage's positions carried through each step as soon as it is built,
+    on a worker thread, while the refiner builds the next level: the same
+    operations, in the same order, as ``Refiner.evaluate``."""
+
+    def __init__(self, positions):
+        if _worker["executor"] is None:
+            _worker["executor"] = ThreadPoolExecutor(1, thread_name_prefix="schemes-cage")
+        self.columns = np.ascontiguousarray(positions.T)
+        self.future = None
+
+    def push(self, step):
+        self.future = _worker["executor"].submit(self._apply, step, self.future)
+
+    def _apply(self, step, before):
+        if before is not None:
+            before.result()
+        with np.errstate(over="ignore", invalid="ignore"):     # checked by result()
+            self.columns = step.apply_columns(self.columns)
+
+    def positions(self):
+        if self.future is not None:
+            self.future.result()
+        return self.columns.T
+
+
 class Refiner:
-    """Refined topology and cached stencils for one cage, scheme and level count."""
+    """Refined topology and cached stencils for one cage, scheme and level count.
+
+    ``evaluate_cage=True`` (what ``subdivide`` and the live modifier use, which
+    call ``result()`` next) carries the cage's positions through each level
+    on a second thread while the next level is refined; ``result()`` then
+    only waits for them (positions as the cage had at construction)."""
 
     def __init__(self, mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
-                 use_creases=True, max_faces=None, uv_smooth=DEFAULT_UV_SMOOTH, **options):
+                 use_creases=True, max_faces=None, uv_smooth=DEFAULT_UV_SMOOTH,
+                 evaluate_cage=False, **options):
         check_mesh(mesh, "Refiner").validate()
         self.scheme = get_scheme(scheme)
         self.levels = check_levels(levels)
         self.boundary = check_boundary(boundary)
         self.limit = check_bool(limit, "limit")
         use_creases = check_bool(use_creases, "use_creases")
+        evaluate_cage = check_bool(evaluate_cage, "evaluate_cage")
         self.uv_smooth = check_uv_smooth(uv_smooth)
         self.options = self.scheme.check_options(options)
         budget = face_budget(max_faces)
@@ -97,6 +137,9 @@ class Refiner:
                               f"{count_text(predicted)} faces, over the budget of "
                               f"{count_text(budget)}; lower the levels or raise the budget")
         level = self.scheme.base_level(mesh, topology, use_creases, self.options)
+        cage = _CageEvaluation(self.cage.positions) if evaluate_cage else None
+        if cage is not None and self.prepare_step is not None:
+            cage.push(self.prepare_step)
         self.steps, self.corner_steps, self.parent_levels = [], [], []
         for _ in range(self.levels):
             self.parent_levels.append(level)
@@ -104,8 +147,13 @@ class Refiner:
                                                           self.options)
             self.steps.append(step)
             self.corner_steps.append(corner_step)
+            if cage is not None:
+                cage.push(step)
         self.limit_step = (self.scheme.limit(level, self.boundary, self.options)
                            if self.limit and self.levels > 0 else None)
+        if cage is not None and self.limit_step is not None:
+            cage.push(self.limit_step)
+        self._cage_evaluation = cage
         self.level = level
         self._tangents = None
         self._uv_refinements = []            # FVarRefinement per UV grouping seen
@@ -205,9 +253,12 @@ class Refiner:
         ``positions`` are the cage's (default: the cage the refiner was built on)."""
         cage, mesh = self.cage, self.mesh
         given = positions is not None
-        if not given:
+        if not given and self._cage_evaluation is not None:
+            positions, self._cage_evaluation = self._cage_evaluation.positions(), None
+        elif not given:
             with np.errstate(over="ignore", invalid="ignore"):     # reported just below
                 positions = self.evaluate(cage.positions)
+        if not given:
             positions = np.ascontiguousarray(check_finite_result(positions, cage.positions))
         level, topology = self.level, self.level.topology
         edge_creases = sh.sharpness_to_crease(level.edge_s)
