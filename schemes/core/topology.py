@@ -81,6 +81,12 @@ class Topology:
         return np.stack([first, second], axis=1)
 
     @cached_property
+    def edge_ends(self):
+        """(first ends, second ends): the two columns of ``edges``, each contiguous."""
+        return (np.ascontiguousarray(self.edges[:, 0], dtype=INDEX),
+                np.ascontiguousarray(self.edges[:, 1], dtype=INDEX))
+
+    @cached_property
     def vertex_edge_count(self):
         return np.bincount(self.edges.reshape(-1), minlength=self.n_vertices)
 

@@ -33,6 +33,8 @@ def sharpness_to_crease(sharpness):
 def decrement(sharpness):
     """Uniform decay (refinement.cpp): s - 1 above 1, else 0; infinite stays."""
     s = np.asarray(sharpness, dtype=REAL)
+    if s.ndim == 1 and not s.any():
+        return np.zeros(len(s))
     return np.where(s >= INFINITE, INFINITE, np.where(s > 1.0, s - 1.0, 0.0))
 
 
@@ -145,8 +147,8 @@ def limit_point_parts(topology, edge_s, vertex_s, smooth_self, smooth_edge):
     sharp = edge_s > 0
     parts = [(rows, rows, self_w)]
     for end, other in ((0, 1), (1, 0)):
-        v = np.ascontiguousarray(edges[:, end])
-        parts.append((v, edges[:, other], edge_w[v] + crease_w[v] * sharp))
+        v, w = topology.edge_ends[end], topology.edge_ends[other]
+        parts.append((v, w, edge_w[v] + crease_w[v] * sharp if sharp.any() else edge_w[v]))
     return parts, smooth, at
 
 
@@ -178,10 +180,15 @@ def edge_point_parts(topology, edge_s, row_offset, smooth_end, side_points, side
     rows = np.arange(n_edges, dtype=INDEX)
     t = np.clip(edge_s, 0.0, 1.0)
     end_weight = 0.5 * t + smooth_end * (1.0 - t)
-    parts = [(rows, topology.edges[:, 0], end_weight, row_offset, n_edges),
-             (rows, topology.edges[:, 1], end_weight, row_offset, n_edges)]
+    first, second = topology.edge_ends
+    parts = [(rows, first, end_weight, row_offset, n_edges),
+             (rows, second, end_weight, row_offset, n_edges)]
     for side in (0, 1):
         has = (side_points[:, side] >= 0) & (t < 1.0)
+        if has.all():            # no boundary and no crease: every edge, no selection
+            parts.append((rows, side_points[:, side], side_weight * (1.0 - t),
+                          row_offset, n_edges))
+            continue
         parts.append((rows[has], side_points[has, side], side_weight * (1.0 - t[has]),
                       row_offset, n_edges))
     return parts
@@ -220,7 +227,9 @@ def vertex_point_parts(topology, smooth_edge_s, vertex_s, smooth_self, smooth_ed
     sharp_p, sharp_c = edge_s > 0, child_edge_s > 0
     smooth_w = smooth_share * smooth_edge
     for end, other in ((0, 1), (1, 0)):
-        v = np.ascontiguousarray(edges[:, end])
-        weight = smooth_w[v] + 0.125 * (crease_p[v] * sharp_p + crease_c[v] * sharp_c)
-        parts.append((v, edges[:, other], weight, 0, n))
+        v, w = topology.edge_ends[end], topology.edge_ends[other]
+        weight = smooth_w[v]
+        if sharp_p.any() or sharp_c.any():
+            weight = weight + 0.125 * (crease_p[v] * sharp_p + crease_c[v] * sharp_c)
+        parts.append((v, w, weight, 0, n))
     return parts, smooth_share
