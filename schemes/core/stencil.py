@@ -188,6 +188,21 @@ class Stencil:
         weights = np.repeat(a.weights, per_entry) * b.weights[picks]
         return Stencil(rows, b.cols[picks], weights, a.n_rows, b.n_cols).coalesced()
 
+    def parts_without_rows(self, rows):
+        """This stencil's entries as ``concatenate`` parts, block by block, with
+        the weights of ``rows`` set to zero: the rows read nothing, and the
+        blocks keep their layout (and their fast paths in ``apply_columns``);
+        ``coalesced`` drops the zeros."""
+        drop = np.zeros(self.n_rows, dtype=bool)
+        drop[np.asarray(rows, dtype=INDEX)] = True
+        parts = []
+        for start, count, local, cols, weights, _ in self.blocks:
+            dropped = drop[start:start + count][local]
+            if dropped.any():
+                weights = np.where(dropped, 0.0, weights)
+            parts.append((local, cols, weights, start, count))
+        return parts
+
     def take_rows(self, rows):
         """The stencil restricted to ``rows`` (distinct), renumbered 0..len(rows)-1
         in that order."""

@@ -57,10 +57,9 @@ def exact_limit_stencil(level, scheme, boundary, options, depth=DEPTH, masks_of=
         local = np.arange(len(active), dtype=INDEX)   # tracked come first in ``sub``
         sub, child_step, _ = scheme.refine(sub, boundary, options)
         to_level = child_step.to_stencil().compose(to_level)
-    keep = ~np.isin(masks.rows, np.concatenate([p[0] for p in finished_parts]))
-    return Stencil.concatenate(
-        [(masks.rows[keep], masks.cols[keep], masks.weights[keep])] + finished_parts,
-        masks.n_rows, masks.n_cols)
+    finished_rows = np.concatenate([p[0] for p in finished_parts])
+    return Stencil.concatenate(masks.parts_without_rows(finished_rows) + finished_parts,
+                               masks.n_rows, masks.n_cols)
 
 
 def sub_level(level, vertices):
