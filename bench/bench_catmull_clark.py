@@ -234,8 +234,10 @@ def print_machine(repeat):
           f"{os.cpu_count()} cores, {platform.system()} {platform.release()}")
     print(f"python {platform.python_version()}, numpy {np.__version__}, "
           f"bpy {bpy.app.version_string}, best of {repeat}")
-    print(f"threads: Blender's modifier uses all cores ({os.cpu_count()} threads here); "
-          f"the NumPy core is single-threaded (1 thread)")
+    print(f"threads: Blender's modifier uses all cores ({os.cpu_count()} here); the NumPy "
+          f"core uses a second thread for the positions and up to "
+          f"{schemes.core.stencil.threads()} for stencil columns")
+    print(f"load: {os.getloadavg()[0]:.2f} (1-min average)")
 
 
 def main():

@@ -5,8 +5,8 @@
 
 The extension is built and installed into a throwaway user folder, then a
 closed 100 x 100 torus (10k quads) gets either Blender's SUBSURF modifier
-(limit surface off, and on: Blender's default) or a Subdivision Schemes
-Catmull-Clark modifier (limit off), levels 1-3: on the bare cage, and below a
+or a Subdivision Schemes Catmull-Clark modifier, each with Use Limit Surface
+off and on (Blender's default), levels 1-3: on the bare cage, and below a
 Mirror (the torus moved off the mirror plane, so 20k quads reach the
 subdivision; ``--above`` picks one of the two).  Timed, best of N (5; 3 with
 --quick):
@@ -26,7 +26,9 @@ topology
 Loop and Doo-Sabin rows show what the other schemes cost in the same setting
 (no Blender peer).
 
-Ratios are ours / Blender: below 1 means the live modifier follows faster.
+Ratios are ours / Blender with the same Use Limit Surface: below 1 means the
+live modifier follows faster.  ``--change topology`` times only the topology
+change (the first evaluation after an edit).
 """
 
 import argparse
@@ -162,6 +164,8 @@ def main():
     parser.add_argument("--repeat", type=int, default=None)
     parser.add_argument("--above", choices=("none", "mirror"), action="append",
                         help="what is above the subdivision (default: both, in turn)")
+    parser.add_argument("--change", choices=("object mode", "edit mode", "topology"),
+                        action="append", help="which edits to time (default: all three)")
     args = parser.parse_args()
     repeat = args.repeat or (3 if args.quick else 5)
     live = install_extension()
@@ -170,19 +174,23 @@ def main():
     for above in args.above or ("none", "mirror"):
         print(f"# live modifier vs SUBSURF, torus {pm.n_faces} quads, above: {above}, "
               f"best of {repeat}, {platform.machine()}, bpy {bpy.app.version_string}")
-        print(f"{'change':<12} {'L':>2} {'Blender lim off':>16} {'Blender lim on':>15} "
-              f"{'ours CC':>8} {'ratio off':>9} {'ratio on':>9} {'Loop':>8} {'Doo-Sabin':>9}")
-        for action in ("object mode", "edit mode", "topology"):
+        print(f"load {os.getloadavg()[0]:.2f} (1-min average)")
+        print(f"{'change':<12} {'L':>2} {'Bl off':>8} {'ours off':>8} {'ratio off':>9} "
+              f"{'Bl on':>8} {'ours on':>8} {'ratio on':>8} {'Loop':>8} {'Doo-Sabin':>9}")
+        for action in args.change or ("object mode", "edit mode", "topology"):
             for levels in (1, 2, 3):
                 case = dict(action=action, repeat=repeat, above=above)
                 blender_off = run_case(pm, live, "blender", levels, False, **case)
+                ours_off = run_case(pm, live, "catmull_clark", levels, False, **case)
                 blender_on = run_case(pm, live, "blender", levels, True, **case)
-                ours = run_case(pm, live, "catmull_clark", levels, False, **case)
+                ours_on = run_case(pm, live, "catmull_clark", levels, True, **case)
                 loop = run_case(pm, live, "loop", levels, False, **case)
                 dual = run_case(pm, live, "doo_sabin", levels, False, **case)
-                print(f"{action:<12} {levels:>2} {blender_off:>13.1f} ms "
-                      f"{blender_on:>12.1f} ms {ours:>5.1f} ms {ours / blender_off:>9.2f} "
-                      f"{ours / blender_on:>9.2f} {loop:>5.1f} ms {dual:>6.1f} ms", flush=True)
+                print(f"{action:<12} {levels:>2} {blender_off:>8.1f} {ours_off:>8.1f} "
+                      f"{ours_off / blender_off:>9.2f} {blender_on:>8.1f} {ours_on:>8.1f} "
+                      f"{ours_on / blender_on:>8.2f} {loop:>8.1f} {dual:>9.1f}", flush=True)
+        print(f"load after: {os.getloadavg()[0]:.2f}; times in ms, ratios ours / Blender "
+              f"with the same Use Limit Surface")
 
 
 if __name__ == "__main__":
