@@ -178,15 +178,31 @@ class Stencil:
         if first.n_rows != self.n_cols:
             raise ValueError("stencil sizes do not chain")
         a = self.coalesced()
-        b = first.coalesced()
-        starts = np.searchsorted(b.rows, np.arange(b.n_rows + 1))
+        b_rows, b_cols, b_weights = first._rows_in_order(a.cols)
+        starts = np.searchsorted(b_rows, np.arange(first.n_rows + 1))
         counts = starts[1:] - starts[:-1]
         per_entry = counts[a.cols]
         rows = np.repeat(a.rows, per_entry)
         base = np.repeat(starts[a.cols] - np.cumsum(per_entry) + per_entry, per_entry)
         picks = base + np.arange(len(rows))
-        weights = np.repeat(a.weights, per_entry) * b.weights[picks]
-        return Stencil(rows, b.cols[picks], weights, a.n_rows, b.n_cols).coalesced()
+        weights = np.repeat(a.weights, per_entry) * b_weights[picks]
+        return Stencil(rows, b_cols[picks], weights, a.n_rows, first.n_cols).coalesced()
+
+    def _rows_in_order(self, wanted):
+        """(rows, cols, weights) sorted by row, holding at least the rows in
+        ``wanted``: the coalesced entries when at hand, else only the entries
+        of those rows, sorted by row alone (duplicates are summed by the
+        caller's coalesce)."""
+        if self._coalesced is not None:
+            return self._coordinates()
+        rows, cols, weights = self._coordinates()
+        needed = np.zeros(self.n_rows, dtype=bool)
+        needed[wanted] = True
+        pick = needed[rows]
+        if not pick.all():
+            rows, cols, weights = rows[pick], cols[pick], weights[pick]
+        order = np.argsort(rows, kind="stable")
+        return rows[order], cols[order], weights[order]
 
     def parts_without_rows(self, rows):
         """This stencil's entries as ``concatenate`` parts, block by block, with
@@ -271,6 +287,22 @@ class LevelStencil:
             [(direct.rows, direct.cols, direct.weights),
              (expanded.rows, expanded.cols, expanded.weights)],
             self.main.n_rows, n).coalesced()
+
+    def premultiply(self, rows):
+        """``rows @ S`` for the expanded step S, without expanding it: ``rows``
+        (a Stencil on this step's children) through the main stage, then its
+        entries on the aux points through the aux stage."""
+        through = rows.compose(self.main)
+        if self.aux is None:
+            return through
+        n = self.n_parent
+        on_parent = through.cols < n
+        via = Stencil(through.rows[~on_parent], through.cols[~on_parent] - n,
+                      through.weights[~on_parent], through.n_rows, self.aux.n_rows)
+        via = via.compose(self.aux)
+        return Stencil.concatenate(
+            [(through.rows[on_parent], through.cols[on_parent], through.weights[on_parent]),
+             (via.rows, via.cols, via.weights)], through.n_rows, n).coalesced()
 
     @property
     def nnz(self):

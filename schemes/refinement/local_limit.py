@@ -37,29 +37,50 @@ def exact_limit_stencil(level, scheme, boundary, options, depth=DEPTH, masks_of=
     if len(active) == 0:
         return masks
     n = level.topology.n_vertices
-    sub, kept = level, np.arange(n, dtype=INDEX)
-    local = active.copy()
-    to_level = Stencil.identity(n)
-    finished_parts = []
+    sub, local = level, active.copy()
+    finishing = []             # per step: (stencil rows of the vertices finished there)
+    steps = []                 # per step: (child-from-sub-level stencil, kept)
     for step in range(depth + 1):
         exact = ~scheme.inexact_limit_vertices(sub, boundary, options)[local]
         if step == depth:
             exact[:] = True
+        finished = None
         if step > 0 and exact.any():
-            rows = masks_of(sub).take_rows(local[exact])
-            rows = rows.compose(to_level)
-            finished_parts.append((active[exact][rows.rows], rows.cols, rows.weights))
+            rows = masks_of(sub).take_rows(local[exact])      # on this step's vertices
+            finished = Stencil(active[exact][rows.rows], rows.cols, rows.weights, n,
+                               rows.n_cols)
             active, local = active[~exact], local[~exact]
+        finishing.append(finished)
         if len(active) == 0:
             break
         sub, kept = sub_level(sub, local)             # the faces around what is left
-        to_level = to_level.take_rows(kept)
         local = np.arange(len(active), dtype=INDEX)   # tracked come first in ``sub``
         sub, child_step, _ = scheme.refine(sub, boundary, options)
-        to_level = child_step.to_stencil().compose(to_level)
-    finished_rows = np.concatenate([p[0] for p in finished_parts])
-    return Stencil.concatenate(masks.parts_without_rows(finished_rows) + finished_parts,
-                               masks.n_rows, masks.n_cols)
+        steps.append((child_step, kept, level_size(steps, n)))
+    # Back to the level's vertices, last step first: the finished rows (few,
+    # each with a small support) times each step's stencil, never the
+    # product of the steps themselves.
+    total = None
+    for step in range(len(finishing) - 1, -1, -1):
+        if finishing[step] is not None:
+            total = finishing[step] if total is None else Stencil.concatenate(
+                [(total.rows, total.cols, total.weights),
+                 (finishing[step].rows, finishing[step].cols, finishing[step].weights)],
+                n, total.n_cols)
+        if step > 0 and total is not None:
+            child, kept, parent_size = steps[step - 1]
+            through = child.premultiply(total)
+            total = Stencil(through.rows, kept[through.cols], through.weights, n,
+                            parent_size)
+    return Stencil.concatenate(
+        masks.parts_without_rows(np.unique(total.rows)) +
+        [(total.rows, total.cols, total.weights)], masks.n_rows, masks.n_cols)
+
+
+def level_size(steps, n):
+    """Vertices of the sub-level a step starts from: the level's, or the child
+    level of the previous step."""
+    return n if not steps else steps[-1][0].n_child
 
 
 def sub_level(level, vertices):
