@@ -151,24 +151,38 @@ def triangle_split(parent):
     prv, nxt = parent.prev_corners(), parent.next_corners()
     cv, ce = parent.corner_verts, parent.corner_edges
     out_edge, in_edge = ce, ce[prv]
-    half_out = 2 * out_edge + (parent.edges[out_edge, 0] != cv)
-    half_in = 2 * in_edge + (parent.edges[in_edge, 0] != cv)
-    inner = 2 * n_edges + corners
+    edge_start = parent.edges[:, 0]
+    # child face 4f + i (i < 3) is corner triangle i, 4f + 3 the middle one:
+    # written slot by slot into (F, 4, 3) tables
+    corner_verts = np.empty((n_faces, 4, 3), INDEX)
+    corner_edges = np.empty((n_faces, 4, 3), INDEX)
+    tris, tri_edges = corner_verts[:, :3, :], corner_edges[:, :3, :]
+    tris[..., 0] = cv.reshape(n_faces, 3)
+    np.add(out_edge.reshape(n_faces, 3), n, out=tris[..., 1])
+    np.add(in_edge.reshape(n_faces, 3), n, out=tris[..., 2])
+    tri_edges[..., 0] = (2 * out_edge + (edge_start[out_edge] != cv)).reshape(n_faces, 3)
+    tri_edges[..., 1] = (2 * n_edges + corners).reshape(n_faces, 3)
+    tri_edges[..., 2] = (2 * in_edge + (edge_start[in_edge] != cv)).reshape(n_faces, 3)
+    corner_verts[:, 3, :] = tris[..., 1]
+    np.add(nxt.reshape(n_faces, 3), 2 * n_edges, out=corner_edges[:, 3, :])
+    corner_verts, corner_edges = corner_verts.reshape(-1), corner_edges.reshape(-1)
 
-    corner_tris = np.stack([cv, n + out_edge, n + in_edge], axis=1).reshape(n_faces, 3, 3)
-    corner_tri_edges = np.stack([half_out, inner, half_in], axis=1).reshape(n_faces, 3, 3)
-    middle = (n + out_edge).reshape(n_faces, 1, 3)
-    middle_edges = (2 * n_edges + nxt).reshape(n_faces, 1, 3)
-    corner_verts = np.concatenate([corner_tris, middle], axis=1).reshape(-1)
-    corner_edges = np.concatenate([corner_tri_edges, middle_edges], axis=1).reshape(-1)
-
-    edge_points = n + np.arange(n_edges, dtype=INDEX)
-    halves = np.stack([parent.edges[:, 0], edge_points, edge_points, parent.edges[:, 1]],
-                      axis=1).reshape(-1, 2)
-    edges = np.concatenate([halves, np.stack([n + out_edge, n + in_edge], axis=1)])
+    edges = np.empty((2 * n_edges + n_corners, 2), INDEX)
+    halves = edges[:2 * n_edges].reshape(n_edges, 4)
+    halves[:, 0] = edge_start
+    np.add(np.arange(n_edges, dtype=INDEX), n, out=halves[:, 1])
+    halves[:, 2] = halves[:, 1]
+    halves[:, 3] = parent.edges[:, 1]
+    np.add(out_edge, n, out=edges[2 * n_edges:, 0])
+    np.add(in_edge, n, out=edges[2 * n_edges:, 1])
     child = Topology(n + n_edges, 3 * np.arange(4 * n_faces + 1, dtype=INDEX),
                      corner_verts, edges, corner_edges, check=False)
     child.uniform_face_size = 3
+    # counts known from the parent (the same integers bincount would give)
+    child.edge_face_count = np.concatenate([np.repeat(parent.edge_face_count, 2),
+                                            np.full(n_corners, 2, INDEX)])
+    child.vertex_edge_count = np.concatenate([parent.vertex_edge_count,
+                                              2 + 2 * parent.edge_face_count])
 
     def face_origin():
         return np.repeat(np.arange(n_faces, dtype=INDEX), 4)
