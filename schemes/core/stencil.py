@@ -17,6 +17,7 @@ needs, and each column is summed exactly as on one thread.
 """
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -25,6 +26,7 @@ from .mesh import INDEX, REAL
 
 PARALLEL_MIN_ENTRIES = 200_000     # below this a thread hand-off costs more than it saves
 _pool = {"threads": min(os.cpu_count() or 1, 4), "executor": None}
+_pool_lock = threading.Lock()
 
 
 if hasattr(os, "register_at_fork"):     # a forked child has no pool threads
@@ -34,10 +36,11 @@ if hasattr(os, "register_at_fork"):     # a forked child has no pool threads
 def set_threads(count):
     """How many threads ``apply_columns`` may use (1: all on the calling thread)."""
     count = max(int(count), 1)
-    if count != _pool["threads"] and _pool["executor"] is not None:
-        _pool["executor"].shutdown(wait=True)
-        _pool["executor"] = None
-    _pool["threads"] = count
+    with _pool_lock:
+        if count != _pool["threads"] and _pool["executor"] is not None:
+            _pool["executor"].shutdown(wait=True)
+            _pool["executor"] = None
+        _pool["threads"] = count
 
 
 def threads():
@@ -50,10 +53,12 @@ def _map_columns(function, count, entries):
         for k in range(count):
             function(k)
         return
-    if _pool["executor"] is None:
-        _pool["executor"] = ThreadPoolExecutor(_pool["threads"],
-                                               thread_name_prefix="schemes-stencil")
-    for future in [_pool["executor"].submit(function, k) for k in range(count)]:
+    with _pool_lock:                  # the cage worker and the caller may both get here
+        if _pool["executor"] is None:
+            _pool["executor"] = ThreadPoolExecutor(_pool["threads"],
+                                                   thread_name_prefix="schemes-stencil")
+        executor = _pool["executor"]
+    for future in [executor.submit(function, k) for k in range(count)]:
         future.result()
 
 

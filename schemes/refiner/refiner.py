@@ -14,6 +14,7 @@ come from; every operation that refines calls it.
 """
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -73,6 +74,7 @@ def quadrangulate(mesh):
 
 
 _worker = {"executor": None}          # one thread: the cage's positions, step by step
+_worker_lock = threading.Lock()
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=lambda: _worker.update(executor=None))
 
@@ -83,13 +85,15 @@ class _CageEvaluation:
     operations, in the same order, as ``Refiner.evaluate``."""
 
     def __init__(self, positions):
-        if _worker["executor"] is None:
-            _worker["executor"] = ThreadPoolExecutor(1, thread_name_prefix="schemes-cage")
+        with _worker_lock:
+            if _worker["executor"] is None:
+                _worker["executor"] = ThreadPoolExecutor(1, thread_name_prefix="schemes-cage")
+            self.executor = _worker["executor"]
         self.columns = np.ascontiguousarray(positions.T)
         self.future = None
 
     def push(self, step):
-        self.future = _worker["executor"].submit(self._apply, step, self.future)
+        self.future = self.executor.submit(self._apply, step, self.future)
 
     def _apply(self, step, before):
         if before is not None:

@@ -369,3 +369,42 @@ def test_zero_levels_evaluate_to_the_input_points():
     refiner = Refiner(mesh, "catmull_clark", 0, limit=True)
     assert refiner.steps == [] and refiner.limit_step is None
     assert np.array_equal(refiner.evaluate(mesh.positions), mesh.positions)
+
+
+# ------------------------------------------------- threads: the same numbers
+@pytest.mark.parametrize("scheme", ["catmull_clark", "loop", "doo_sabin"])
+@pytest.mark.parametrize("limit", [False, True])
+def test_evaluating_the_cage_while_refining_gives_the_same_result(scheme, limit):
+    """``evaluate_cage=True`` carries the positions through each level on a
+    worker thread; the result is bit for bit the one ``result()`` computes
+    afterwards, creases, corners and all."""
+    mesh = meshes.suzanne()
+    if scheme != "doo_sabin":        # (Doo-Sabin's limit refuses decaying creases)
+        mesh = meshes.with_random_creases(mesh, 5)
+    plain = Refiner(mesh, scheme, 2, limit=limit).result()
+    eager = Refiner(mesh, scheme, 2, limit=limit, evaluate_cage=True).result()
+    assert np.array_equal(plain.positions, eager.positions)
+    assert np.array_equal(plain.corner_verts, eager.corner_verts)
+    assert np.array_equal(plain.edge_creases, eager.edge_creases)
+
+
+def test_stencil_columns_on_threads_equal_one_thread():
+    """Large applications run x, y, z on a pool; each column is summed as on
+    one thread, so the numbers are identical."""
+    from schemes.core import stencil
+    mesh = meshes.torus_grid(60, 40)
+    refiner = Refiner(mesh, "catmull_clark", 2, limit=True)
+    before = stencil.threads()
+    try:
+        stencil.set_threads(1)
+        one = refiner.evaluate(mesh.positions)
+        stencil.set_threads(3)
+        many = refiner.evaluate(mesh.positions)
+    finally:
+        stencil.set_threads(before)
+    assert np.array_equal(one, many)
+
+
+def test_evaluate_cage_must_be_a_bool():
+    with pytest.raises(schemes.OptionError):
+        Refiner(meshes.cube(), "catmull_clark", 1, evaluate_cage="yes")
