@@ -236,7 +236,7 @@ def print_machine(repeat):
           f"bpy {bpy.app.version_string}, best of {repeat}")
     print(f"threads: Blender's modifier uses all cores ({os.cpu_count()} here); the NumPy "
           f"core uses a second thread for the positions and up to "
-          f"{schemes.core.stencil.threads()} for stencil columns")
+          f"{schemes.core.threads.threads()} for stencil columns")
     print(f"load: {os.getloadavg()[0]:.2f} (1-min average)")
 
 

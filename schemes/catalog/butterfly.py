@@ -18,7 +18,7 @@ import numpy as np
 
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
-from ..refinement.splits import triangle_split
+from ..refinement.splits import split_beside, triangle_split
 from ..rules.four_point import SHARP, four_point_entries
 from ..rules.options import check_choice, check_tension
 from .base import Interpolating, OneToFourScheme
@@ -46,13 +46,13 @@ class ButterflyScheme(Interpolating, OneToFourScheme):
 
 def refine_level(topology, edge_s, vertex_s, tension=0.0, variant="modified"):
     """One butterfly step from effective sharpness; returns (Split, LevelStencil)."""
-    split = triangle_split(topology)
+    pending = split_beside(triangle_split, topology)
     n, n_edges = topology.n_vertices, topology.n_edges
     main = Stencil.concatenate(
         [vertex_point_entries(n)]
         + edge_point_entries(topology, edge_s, vertex_s, tension, variant, row_offset=n),
         n + n_edges, n)
-    return split, LevelStencil(main)
+    return pending.result(), LevelStencil(main)
 
 
 def vertex_point_entries(n):

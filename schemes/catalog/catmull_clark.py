@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
-from ..refinement.splits import face_point_stencil, quad_split
+from ..refinement.splits import face_point_stencil, quad_split, split_beside
 from ..rules import sharpness as sh
 from .base import QuadSplitScheme
 
@@ -33,7 +33,7 @@ def refine_level(topology, edge_s, vertex_s):
     ``edge_s`` and ``vertex_s`` already include the boundary rules.  The aux
     stage holds the face points; the main stage reads [parent | face points].
     """
-    split = quad_split(topology)
+    pending = split_beside(quad_split, topology)
     n, n_edges, n_faces = topology.n_vertices, topology.n_edges, topology.n_faces
     aux = Stencil(*face_point_stencil(topology), n_faces, n)
     main = Stencil.concatenate(
@@ -41,7 +41,7 @@ def refine_level(topology, edge_s, vertex_s):
         + edge_point_entries(topology, edge_s, row_offset=n)
         + [_copy_face_points(n, n_edges, n_faces)],
         n + n_edges + n_faces, n + n_faces)
-    return split, LevelStencil(main, aux)
+    return pending.result(), LevelStencil(main, aux)
 
 
 def edge_point_entries(topology, edge_s, row_offset):

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
-from ..refinement.splits import quad_split
+from ..refinement.splits import quad_split, split_beside
 from ..rules.four_point import SHARP, four_point_entries
 from ..rules.options import check_tension
 from .base import AS_IS, QUADRANGULATE, Interpolating, QuadSplitScheme, check_face_size
@@ -56,7 +56,7 @@ def refine_level(topology, edge_s, vertex_s, tension=1.0 / 16.0):
     """One Kobbelt step from effective sharpness; returns (Split, LevelStencil).
 
     The aux stage holds the edge points; the main stage reads [parent | edge points]."""
-    split = quad_split(topology)
+    pending = split_beside(quad_split, topology)
     n, n_edges, n_faces = topology.n_vertices, topology.n_edges, topology.n_faces
     sharp = (edge_s >= SHARP) | topology.boundary_edges
     aux = Stencil.concatenate(
@@ -66,7 +66,7 @@ def refine_level(topology, edge_s, vertex_s, tension=1.0 / 16.0):
         [_identity(n, 0, 0), _identity(n_edges, n, n)]
         + face_point_entries(topology, sharp, tension, n, (n + n_edges, n_faces)),
         n + n_edges + n_faces, n + n_edges)
-    return split, LevelStencil(main, aux)
+    return pending.result(), LevelStencil(main, aux)
 
 
 def _identity(count, row_start, col_start):

@@ -11,7 +11,7 @@ import numpy as np
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement.local_limit import exact_limit_stencil
-from ..refinement.splits import triangle_split
+from ..refinement.splits import split_beside, triangle_split
 from ..rules import sharpness as sh
 from ..rules.options import check_choice
 from .base import OneToFourScheme
@@ -63,13 +63,13 @@ class LoopScheme(OneToFourScheme):
 
 def refine_level(topology, edge_s, vertex_s, beta="loop"):
     """One Loop step from effective sharpness; returns (Split, LevelStencil)."""
-    split = triangle_split(topology)
+    pending = split_beside(triangle_split, topology)
     n, n_edges = topology.n_vertices, topology.n_edges
     main = Stencil.concatenate(
         vertex_point_entries(topology, edge_s, vertex_s, BETAS[beta])
         + edge_point_entries(topology, edge_s, row_offset=n),
         n + n_edges, n)
-    return split, LevelStencil(main)
+    return pending.result(), LevelStencil(main)
 
 
 def vertex_point_entries(topology, edge_s, vertex_s, beta):

@@ -11,55 +11,14 @@ use them: ``aux = A @ parent``, then ``child = M @ [parent; aux]``.  This keeps
 the tables about half as large as the expanded child-from-parent matrix.
 ``LevelStencil.to_stencil()`` gives that expanded matrix.
 
-Large applications run the data's columns (x, y, z) on a small thread pool:
-NumPy releases the GIL in the gathers, products and ``bincount`` each column
-needs, and each column is summed exactly as on one thread.
+Large applications run the data's columns (x, y, z) on a small thread pool
+(``threads.py``); each column is summed exactly as on one thread.
 """
-
-import os
-import threading
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from .mesh import INDEX, REAL
-
-PARALLEL_MIN_ENTRIES = 200_000     # below this a thread hand-off costs more than it saves
-_pool = {"threads": min(os.cpu_count() or 1, 4), "executor": None}
-_pool_lock = threading.Lock()
-
-
-if hasattr(os, "register_at_fork"):     # a forked child has no pool threads
-    os.register_at_fork(after_in_child=lambda: _pool.update(executor=None))
-
-
-def set_threads(count):
-    """How many threads ``apply_columns`` may use (1: all on the calling thread)."""
-    count = max(int(count), 1)
-    with _pool_lock:
-        if count != _pool["threads"] and _pool["executor"] is not None:
-            _pool["executor"].shutdown(wait=True)
-            _pool["executor"] = None
-        _pool["threads"] = count
-
-
-def threads():
-    return _pool["threads"]
-
-
-def _map_columns(function, count, entries):
-    """``function(k)`` for k < count, on the pool when there is work enough."""
-    if _pool["threads"] < 2 or count < 2 or entries * count < PARALLEL_MIN_ENTRIES:
-        for k in range(count):
-            function(k)
-        return
-    with _pool_lock:                  # the cage worker and the caller may both get here
-        if _pool["executor"] is None:
-            _pool["executor"] = ThreadPoolExecutor(_pool["threads"],
-                                                   thread_name_prefix="schemes-stencil")
-        executor = _pool["executor"]
-    for future in [executor.submit(function, k) for k in range(count)]:
-        future.result()
+from .threads import map_columns
 
 
 class Stencil:
@@ -161,7 +120,7 @@ class Stencil:
                     target += total
                 else:
                     target += np.bincount(rows, terms, minlength=count)
-        _map_columns(one_column, columns.shape[0], self.nnz)
+        map_columns(one_column, columns.shape[0], self.nnz)
         return out
 
     def coalesced(self, tolerance=0.0):

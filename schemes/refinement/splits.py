@@ -10,6 +10,7 @@ import numpy as np
 
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
+from ..core.threads import beside
 from ..core.topology import Topology
 
 
@@ -42,6 +43,15 @@ class Split:
         if not np.any(values):
             return np.zeros(self.topology.n_vertices)
         return self._point_sources(values)
+
+
+def split_beside(split, parent):
+    """``split(parent)`` on a worker thread while the caller assembles the
+    level's stencil (a Future; computed now on small levels).  The parent's
+    adjacency both read is made first, so neither computes it twice."""
+    for name in ("corner_faces", "edge_face_count", "vertex_edge_count", "edge_ends"):
+        getattr(parent, name)
+    return beside(split, parent, size=parent.n_corners)
 
 
 def face_point_stencil(topology, row_offset=0):

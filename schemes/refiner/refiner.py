@@ -13,9 +13,6 @@ quadrangulated by one linear quad split) and says where its faces and points
 come from; every operation that refines calls it.
 """
 
-import os
-import threading
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +23,7 @@ from ..core.checks import check_finite_result, huge_exponent, real_array
 from ..core.errors import BudgetError, OptionError
 from ..core.mesh import INDEX, REAL, PolyMesh, take_or_zero
 from ..core.stencil import compose_levels
+from ..core.threads import in_order
 from ..core.topology import Topology
 from ..refinement.fvar import FVarRefinement, uv_groups
 from ..refinement.triangulate import triangulate
@@ -73,27 +71,21 @@ def quadrangulate(mesh):
     return quads, refiner.steps[0]
 
 
-_worker = {"executor": None}          # one thread: the cage's positions, step by step
-_worker_lock = threading.Lock()
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=lambda: _worker.update(executor=None))
-
-
 class _CageEvaluation:
     """The cage's positions carried through each step as soon as it is built,
     on a worker thread, while the refiner builds the next level: the same
     operations, in the same order, as ``Refiner.evaluate``."""
 
     def __init__(self, positions):
-        with _worker_lock:
-            if _worker["executor"] is None:
-                _worker["executor"] = ThreadPoolExecutor(1, thread_name_prefix="schemes-cage")
-            self.executor = _worker["executor"]
+        self.executor = in_order()
         self.columns = np.ascontiguousarray(positions.T)
         self.future = None
 
     def push(self, step):
-        self.future = self.executor.submit(self._apply, step, self.future)
+        if self.executor is None:
+            self._apply(step, None)
+        else:
+            self.future = self.executor.submit(self._apply, step, self.future)
 
     def _apply(self, step, before):
         if before is not None:

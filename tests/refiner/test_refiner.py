@@ -391,17 +391,17 @@ def test_evaluating_the_cage_while_refining_gives_the_same_result(scheme, limit)
 def test_stencil_columns_on_threads_equal_one_thread():
     """Large applications run x, y, z on a pool; each column is summed as on
     one thread, so the numbers are identical."""
-    from schemes.core import stencil
+    from schemes.core import threads
     mesh = meshes.torus_grid(60, 40)
     refiner = Refiner(mesh, "catmull_clark", 2, limit=True)
-    before = stencil.threads()
+    before = threads.threads()
     try:
-        stencil.set_threads(1)
+        threads.set_threads(1)
         one = refiner.evaluate(mesh.positions)
-        stencil.set_threads(3)
+        threads.set_threads(3)
         many = refiner.evaluate(mesh.positions)
     finally:
-        stencil.set_threads(before)
+        threads.set_threads(before)
     assert np.array_equal(one, many)
 
 
