@@ -74,6 +74,7 @@ from ..pipeline.batch_job import (INPUT_FORMATS, OUTPUT_FORMATS, WELDED_FORMATS,
                                   resolve_settings)
 from ..pipeline.files import place, rewrite_obj_mtllib, same_file
 from ..pipeline.jsonable import jsonable
+from ..pipeline.numbering import locate, obj_vertex_numbers
 from ..pipeline.stitch import stitch_map
 from .common import operator_error
 from .compare import compare_with_catmull_clark
@@ -113,6 +114,8 @@ def process_file(src, dst, job) -> dict:
     except Exception as err:   # never let one file stop the run
         summary["error"] = (f"unexpected {type(err).__name__}: {err} "
                             f"({error_location(err)})")
+    for entry in summary["objects"]:
+        entry.pop("_modifiers", None)      # internal, never in a summary
     summary["seconds"] = round(time.perf_counter() - start, 6)
     return jsonable(summary)
 
@@ -160,20 +163,18 @@ def _process(src, dst, job, summary):
     if in_fmt in WELDED_FORMATS:
         _weld(meshes, in_fmt, warnings)
 
-    swaps = _subdivide_objects(meshes, job, summary["objects"])
+    swaps = _subdivide_objects(meshes, job, summary["objects"], (src, in_fmt))
+    modified = any(o["seconds"] is not None and o["_modifiers"] for o in summary["objects"])
     failed = [o for o in summary["objects"] if o["error"]]
     if failed:
-        first = failed[0]
-        raise BatchError(f"{len(failed)} of {len(summary['objects'])} object(s) failed; "
-                         f"nothing written. object {first['name']!r}: {first['error']}"
-                         + "".join(f"; object {o['name']!r}: {o['error']}" for o in failed[1:4])
+        raise BatchError(f"{src}: {len(failed)} of {len(summary['objects'])} object(s) failed, "
+                         f"nothing written: "
+                         + "; ".join(f"object {o['name']!r}: {o['error']}" for o in failed[:4])
                          + ("; ..." if len(failed) > 4 else ""))
     adopt_meshes(swaps)
-    if any(o["seconds"] is not None and o.get("_modifiers") for o in summary["objects"]):
+    if modified:
         warnings.append("modifiers are kept on their objects and act on the subdivided base "
                         "mesh" + ("" if out_fmt == "blend" else "; the exporter applies them"))
-    for entry in summary["objects"]:
-        entry.pop("_modifiers", None)
     export_asset(dst, out_fmt, overwrite=job["overwrite"], warnings=warnings)
 
 
@@ -258,9 +259,10 @@ def _mesh_arrays(mesh):
 
 
 # ================================================================ subdivide
-def _subdivide_objects(meshes, job, entries):
+def _subdivide_objects(meshes, job, entries, source):
     """Subdivide each object into a new mesh (not yet assigned). Returns
-    [(obj, new mesh)]; per-object problems go into the entries."""
+    [(obj, new mesh)]; per-object problems go into the entries, located in
+    ``source`` ((path, format)) by ``_located``."""
     results = {}   # (old mesh pointer, settings key) -> (new mesh, first object name, counts)
     swaps = []
     for obj in meshes:
@@ -307,6 +309,7 @@ def _subdivide_objects(meshes, job, entries):
             swaps.append((obj, new))
             continue
         began = time.perf_counter()
+        cage = None
         try:
             if mesh.is_editmode:
                 raise BatchError("its mesh is in edit mode")
@@ -320,7 +323,10 @@ def _subdivide_objects(meshes, job, entries):
             except BaseException:
                 bpy.data.meshes.remove(new)
                 raise
-        except (schemes.SubdivisionError, BatchError) as err:
+        except schemes.SubdivisionError as err:
+            entry["error"] = _located(err, mesh, cage, *source)
+            continue
+        except BatchError as err:
             entry["error"] = str(err)
             continue
         except Exception as err:
@@ -341,6 +347,31 @@ def _subdivide_objects(meshes, job, entries):
         discard_meshes(new for new, _first, _counts in results.values())
         return []
     return swaps
+
+
+def _located(err, mesh, cage, src, fmt):
+    """The core's message with its indices in the file's own numbering
+    (``pipeline/numbering.py``). A topology message is taken from the cage
+    itself, so that it names the cage's faces, not those of its
+    triangulation."""
+    message, own = str(err), False
+    if isinstance(err, schemes.TopologyError) and cage is not None:
+        try:
+            schemes.Topology.of_mesh(cage)
+        except schemes.TopologyError as again:
+            message, own = str(again), True
+    positions, corner_verts, offsets = _mesh_arrays(mesh)
+    numbers, kind = None, {"blend": "Blender's, from 0"}.get(fmt, "the imported mesh's, from 0")
+    if fmt == "obj":
+        try:
+            numbers = obj_vertex_numbers(Path(src).read_bytes().splitlines(), positions)
+        except OSError:
+            numbers = None
+        kind = ("the OBJ file's, from 1" if numbers is not None
+                else "Blender's, from 0 (not matched to the OBJ file's)")
+    corners = (lambda f: corner_verts[offsets[f]:offsets[f + 1]]) \
+        if own and numbers is not None else None
+    return locate(message, positions, corners, numbers, file_kind=kind)
 
 
 def _compare(cage, scheme, levels, options, notes):

@@ -406,6 +406,50 @@ def test_bad_objects_fail_the_file_and_name_the_object(batch_io, tmp_path):
         assert_failed(batch_io, src, tmp_path, needle, job=job)
 
 
+# Two objects in one OBJ file; B (file vertices 5..9) has a third face on the
+# edge between file vertices 5 and 6, and A uses vertices 1..4.
+TWO_OBJECTS_OBJ = """v 9 9 9
+v 0 0 0
+o A
+v 1 0 0
+v 0 1 0
+f 4 3 2
+f 1 2 3
+v 5 0 0
+o B
+v 6 0 0
+v 5 1 0
+v 5 -1 0
+v 5 0 1
+f 5 6 7
+f 6 5 8
+f 5 6 9
+"""
+
+
+def test_a_refused_object_is_located_in_the_files_own_numbering(batch_io, tmp_path):
+    """OBJ counts vertices from 1 over the whole file: the message names the
+    file, the object and the file's vertex numbers, with their positions."""
+    src = tmp_path / "two.obj"
+    src.write_text(TWO_OBJECTS_OBJ)
+    summary = assert_failed(batch_io, src, tmp_path, f"{src}: 1 of 2 object(s) failed",
+                            "nothing written", "object 'B': edge (5, 6) has 3 faces",
+                            "vertex numbers are the OBJ file's, from 1: 5 at (5, 0, 0), "
+                            "6 at (6, 0, 0)")
+    assert {e["name"]: e["error"] is None for e in summary["objects"]} == {"A": True,
+                                                                           "B": False}
+    # faces oriented inconsistently: named by their corners, as on the f lines
+    flipped = TWO_OBJECTS_OBJ.replace("f 5 6 9\n", "").replace("f 6 5 8", "f 5 6 8")
+    src.write_text(flipped)
+    assert_failed(batch_io, src, tmp_path, "faces (f 5 6 8) and (f 5 6 7) are oriented "
+                  "inconsistently across edge (5, 6)", "the OBJ file's, from 1")
+    # a .blend: Blender's own numbering, from 0
+    blend = tmp_path / "fin.blend"
+    save_mesh(blend, "Fin", CUBE_POSITIONS + [(-1.0, -3.0, 0.0)], CUBE_FACES + [(0, 1, 8)])
+    assert_failed(batch_io, blend, tmp_path, "edge (0, 1) has 3 faces",
+                  "vertex numbers are Blender's, from 0: 0 at (-1, -1, -1), 1 at (-1, -1, 1)")
+
+
 def test_stl_suzanne_glued_into_bow_ties_is_refused(batch_io, tmp_path):
     reset()
     suzanne_object()

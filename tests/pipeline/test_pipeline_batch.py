@@ -1,6 +1,7 @@
-"""pipeline/batch_job.py, stitch.py, files.py: a batch job's checks and
-settings, seam stitching and safe file placement, without Blender (the
-command line: tests/pipeline/test_batch.py)."""
+"""pipeline/batch_job.py, stitch.py, files.py, numbering.py: a batch job's
+checks and settings, seam stitching, safe file placement and where a refused
+mesh's problem is in its file, without Blender (the command line:
+tests/pipeline/test_batch.py)."""
 
 import json
 import os
@@ -8,7 +9,8 @@ import os
 import numpy as np
 import pytest
 
-from subdivision_schemes.pipeline import batch_job, files
+from subdivision_schemes import schemes
+from subdivision_schemes.pipeline import batch_job, files, numbering
 from subdivision_schemes.pipeline.stitch import stitch_map
 
 
@@ -110,3 +112,45 @@ def test_obj_mtllib_is_rewritten_for_the_output_name(tmp_path):
     assert companions == [(tmp.with_suffix(".mtl"), tmp_path / "car.mtl")]
     os.unlink(tmp.with_suffix(".mtl"))
     assert files.rewrite_obj_mtllib(tmp, tmp_path / "car.obj", tmp_path / "f2.obj") == (tmp, [])
+
+
+def test_obj_vertex_numbers_match_the_files_v_lines_in_order():
+    lines = ["v 9 9 9", "v 0 0 0", "o A", "v 1 0 0", "v 0 1 0", "f 4 3 2",
+             "o B", "v 5 0 0", "v 0 0 0", "vt 0 0", "v 5 1 0", "f 5 6 7"]
+    # what Blender's importer makes of A and B: the vertices their faces use, in file order
+    assert numbering.obj_vertex_numbers(lines, [(0, 0, 0), (1, 0, 0), (0, 1, 0)]).tolist() \
+        == [2, 3, 4]
+    assert numbering.obj_vertex_numbers([line.encode() for line in lines],
+                                        [(5, 0, 0), (0, 0, 0), (5, 1, 0)]).tolist() == [5, 6, 7]
+    for unmatched in ([(7, 7, 7)], [(1, 0, 0), (9, 9, 9)], [(0, 0, 0)] * 3):
+        assert numbering.obj_vertex_numbers(lines, unmatched) is None
+
+
+def test_locate_rewrites_the_cores_own_messages():
+    """The core's messages (as the subdivision of a bad cage raises them) with
+    the file's numbers and the named vertices' positions."""
+    positions = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]]
+    fin = schemes.PolyMesh.from_faces(positions, [[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    with pytest.raises(schemes.TopologyError) as err:
+        schemes.subdivide(fin, "catmull_clark", 1)
+    numbers = np.array([11, 12, 13, 14, 15])
+    faces = [[0, 1, 2], [1, 0, 3], [0, 1, 4]]
+    assert numbering.locate(str(err.value), positions, faces.__getitem__, numbers,
+                            file_kind="the OBJ file's, from 1") == (
+        "edge (11, 12) has 3 faces; non-manifold edges cannot be subdivided (vertex numbers "
+        "are the OBJ file's, from 1: 11 at (0, 0, 0), 12 at (1, 0, 0))")
+    flipped = schemes.PolyMesh.from_faces(positions[:4], [[0, 1, 2], [0, 1, 3]])
+    with pytest.raises(schemes.TopologyError) as err:
+        schemes.subdivide(flipped, "catmull_clark", 1)
+    text = numbering.locate(str(err.value), positions[:4], [[0, 1, 2], [0, 1, 3]].__getitem__,
+                            numbers[:4], file_kind="the OBJ file's, from 1")
+    assert text.startswith("faces (f 11 12 14) and (f 11 12 13) are oriented inconsistently "
+                           "across edge (11, 12)")
+    bow_tie = schemes.PolyMesh.from_faces(
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], [[0, 1, 2], [0, 3, 4]])
+    with pytest.raises(schemes.TopologyError) as err:
+        schemes.subdivide(bow_tie, "loop", 1)
+    assert numbering.locate(str(err.value), bow_tie.positions) == (
+        "vertex 0 joins 2 separate fans of faces (a non-manifold 'bow-tie' vertex) (vertex "
+        "numbers are Blender's, from 0: 0 at (0, 0, 0))")
+    assert numbering.locate("no index here", positions) == "no index here"
