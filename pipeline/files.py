@@ -5,7 +5,7 @@ exporter's mtllib line."""
 
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 
 from .batch_job import BatchError
@@ -14,16 +14,19 @@ __all__ = ["write_json", "read_json", "place", "same_file", "rewrite_obj_mtllib"
 
 
 def write_json(path, data):
-    """Write atomically: a temporary file in the same folder, then rename."""
+    """Write atomically: a temporary file in the same folder, then rename. The
+    file gets the mode any new file gets (0666 less the umask), as the
+    exporters' outputs do: readable by whoever may read the outputs."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+    temp = path.parent / f".tmp-{secrets.token_hex(8)}.json"
+    handle = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
         with os.fdopen(handle, "w") as stream:
             json.dump(data, stream, indent=2, sort_keys=True)
         os.replace(temp, path)
     except BaseException:
-        Path(temp).unlink(missing_ok=True)
+        temp.unlink(missing_ok=True)
         raise
 
 
