@@ -15,41 +15,53 @@ How a run goes:
   (SHA-1) to ``i`` of ``n``: deterministic across machines, and an asset
   keeps its shard when others are added. Shards 1..n together cover every
   asset exactly once.
+- **Checks first.** The scheme, levels and every option and override are
+  checked against ``schemes.SCHEMES`` and each scheme's options
+  (``batch_job.check_settings``), and existing outputs against ``--overwrite``
+  / ``--skip-existing`` (``batch_plan``), before any worker starts: a bad
+  command line, or outputs that would be replaced unasked, exit with 2 and
+  write nothing.
 - **Workers.** This process never imports ``bpy``'s scene state itself: it
   starts ``--jobs`` worker processes (the same interpreter: this Python, or
   the Blender binary in background mode), each given a fixed share of the
-  assets in order. A worker calls ``operators.batch_io.process_file`` per asset and
-  writes that asset's JSON summary atomically. If a worker dies (a crash in
-  an importer) or an asset exceeds ``--timeout``, the asset it was on is
-  marked failed and a new worker continues with the rest: one bad file never
-  stops the run.
+  assets in order (``batch_workers``; ``--jobs auto`` picks the count). A
+  worker calls ``operators.batch_io.process_file`` per asset and writes that
+  asset's JSON summary atomically. If a worker dies (a crash in an importer)
+  or an asset exceeds ``--timeout``, the asset it was on is marked failed and
+  a new worker continues with the rest: one bad file never stops the run.
 - **Outputs** go to ``OUT/<relative path>`` with the chosen format's suffix,
-  written atomically by ``process_file``; existing outputs are refused unless
-  ``--overwrite``; an output that would replace an input is refused unless
-  ``--overwrite-inputs``; two inputs that would write one output (car.obj and
-  car.ply with ``--format glb``): the first keeps it, the others fail. Each
-  asset gets ``OUT/<relative input path>.json``; the
-  run gets ``OUT/batch-summary[-shard-i-of-n].json``.
-- **Exit code**: 0 when every asset succeeded (or there was none), 1 when any
-  failed (the others are still processed), 2 for a bad command line.
+  written atomically by ``process_file``; an output that would replace an
+  input needs ``--overwrite-inputs``; two inputs that would write one output
+  (car.obj and car.ply with ``--format glb``): the first keeps it, the others
+  fail. Each asset gets ``OUT/<relative input path>.json``; the run gets
+  ``OUT/batch-summary[-shard-i-of-n].json``, both with the mode new files
+  get (as the outputs).
+- **Resuming.** ``--skip-existing`` reports an asset whose output is up to
+  date (``batch_plan.is_up_to_date``) as skipped and leaves its files alone.
+- **Exit code**: 0 when every asset succeeded or was up to date (or there was
+  none), 1 when any failed (the others are still processed), 2 for a bad
+  command line.
 """
 
 import argparse
-import hashlib
-import os
 import sys
 import time
 from pathlib import Path
 
-from .batch_job import INPUT_FORMATS, format_of
-from .batch_workers import failed_summary, run_workers
+from ..schemes.core.errors import OptionError
+from ..schemes.rules.options import BOUNDARY_MODES, UV_SMOOTH_MODES
+from .batch_job import INPUT_FORMATS, SETTING_KEYS, check_settings, format_of
+from .batch_log import Reporter
+from .batch_plan import collision, is_up_to_date, make_tasks
+from .batch_workers import auto_jobs, failed_summary, run_workers, write_summary
 from .files import write_json
 
 __all__ = ["build_parser", "script_arguments", "parse_value", "parse_pairs", "parse_override",
-           "parse_shard", "make_job", "discover", "shard_of", "output_path", "summary_path",
-           "run", "main", "Reporter", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE"]
+           "parse_shard", "parse_jobs", "make_job", "check_command_line", "run", "main",
+           "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE"]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+_SHOWN = 5                # existing outputs named in the refusal
 
 
 # ============================================================ command line
@@ -62,13 +74,13 @@ def build_parser():
                         help="asset files or folders (searched recursively) of "
                              + ", ".join(f".{f}" for f in INPUT_FORMATS))
     parser.add_argument("--out", required=True, type=Path, help="output folder")
-    parser.add_argument("--scheme", default="catmull_clark")
+    parser.add_argument("--scheme", default="catmull_clark",
+                        help="a name of schemes.SCHEMES (default catmull_clark)")
     parser.add_argument("--levels", type=int, default=1)
     parser.add_argument("--format", choices=INPUT_FORMATS, default=None,
                         help="output format (default: each input's own)")
-    parser.add_argument("--boundary", default="edge_only",
-                        choices=("edge_only", "edge_and_corner"))
-    parser.add_argument("--uv-smooth", default="preserve_boundaries")
+    parser.add_argument("--boundary", default="edge_only", choices=BOUNDARY_MODES)
+    parser.add_argument("--uv-smooth", default="preserve_boundaries", choices=UV_SMOOTH_MODES)
     parser.add_argument("--limit", action="store_true", help="vertices on the limit surface")
     parser.add_argument("--no-creases", action="store_true", help="ignore edge/vertex creases")
     parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
@@ -77,15 +89,21 @@ def build_parser():
                         metavar="PATTERN:KEY=VALUE[,KEY=VALUE]",
                         help="per-object settings for objects whose name matches the "
                              "fnmatch PATTERN, e.g. 'Wheel*:levels=3,scheme=loop' or "
-                             "'Proxy*:skip' (repeatable; later ones win)")
+                             "'Proxy*:skip' (repeatable; later ones win; each must be valid "
+                             "on its own over the job's settings)")
     parser.add_argument("--compare", action="store_true",
                         help="also compare each object with Blender's Catmull-Clark")
-    parser.add_argument("--jobs", "-j", type=int, default=1, help="worker processes")
+    parser.add_argument("--jobs", "-j", type=parse_jobs, default="auto",
+                        help="worker processes, or 'auto' (default): one per free core, "
+                             "but only as many as the assets' size pays the start of")
     parser.add_argument("--shard", default="1/1", metavar="I/N",
                         help="process only shard I of N (1-based)")
     parser.add_argument("--timeout", type=float, default=600.0,
                         help="seconds one asset may take before it is failed")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    parser.add_argument("--skip-existing", action="store_true",
+                        help="resume: keep outputs that are up to date (same input and "
+                             "settings) and report them as skipped")
     parser.add_argument("--overwrite-inputs", action="store_true",
                         help="allow an output to replace its input (in-place runs)")
     parser.add_argument("--quiet", "-q", action="store_true",
@@ -144,6 +162,19 @@ def parse_shard(text):
     return index, count
 
 
+def parse_jobs(text):
+    """'auto' or a whole number of worker processes, 1 or more."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        jobs = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
+    if jobs < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {jobs}")
+    return jobs
+
+
 def make_job(args):
     options = {"boundary": args.boundary, "limit": args.limit,
                "use_creases": not args.no_creases, "uv_smooth": args.uv_smooth}
@@ -154,37 +185,32 @@ def make_job(args):
             "compare": args.compare, "overwrite": args.overwrite}
 
 
-# =============================================================== the assets
-def discover(inputs):
-    """[(source path, relative path)] sorted by relative path, each file once."""
-    found = {}
-    for given in inputs:
-        given = Path(given)
-        if given.is_dir():
-            for path in given.rglob("*"):
-                if path.is_file() and format_of(path) in INPUT_FORMATS:
-                    found.setdefault(path.resolve(), path.relative_to(given).as_posix())
-        else:            # a file (or a missing path: it fails as an asset, with its name)
-            found.setdefault(given.resolve() if given.exists() else given, given.name)
-    return sorted(((source, relative) for source, relative in found.items()),
-                  key=lambda item: (item[1], str(item[0])))
-
-
-def shard_of(relative, count):
-    """1-based shard of an asset: a hash of its relative path, stable everywhere."""
-    digest = hashlib.sha1(relative.encode("utf-8")).hexdigest()
-    return int(digest, 16) % count + 1
-
-
-def output_path(out_dir, relative, fmt):
-    relative = Path(relative)
-    return Path(out_dir) / relative.with_suffix("." + (fmt or format_of(relative)))
-
-
-def summary_path(out_dir, relative):
-    """Each asset's summary is named after its input (inputs are unique;
-    outputs of different formats might not be): OUT/<relative input>.json."""
-    return Path(out_dir) / (relative + ".json")
+def check_command_line(args, job):
+    """ValueError naming the option and its value unless the core accepts the
+    scheme, the levels, every --option and every --override (each over the
+    job's own settings), and the timeout is positive."""
+    if not args.timeout > 0:
+        raise ValueError(f"--timeout {args.timeout:g}: must be more than 0 seconds")
+    scheme, levels = job["scheme"], job["levels"]
+    defaults = {k: job["options"][k] for k in ("boundary", "limit", "use_creases", "uv_smooth")}
+    checks = [("--scheme", scheme, 0, {}), ("--levels", scheme, levels, {})]
+    checks += [(f"--option {text}", scheme, levels, {**defaults, **parse_pairs(text, text)})
+               for text in args.option]
+    for text, (_pattern, override) in zip(args.override, job["overrides"]):
+        if override.get("skip") is True:
+            continue
+        options = {**job["options"], **{k: v for k, v in override.items()
+                                        if k not in SETTING_KEYS}}
+        checks.append((f"--override {text!r}", override.get("scheme", scheme),
+                       override.get("levels", levels), options))
+    for where, name, count, options in checks:
+        try:
+            check_settings(name, count, options)
+        except OptionError as err:
+            raise ValueError(f"{where}: {err}") from None
+    if args.overwrite and args.skip_existing:
+        raise ValueError("--overwrite and --skip-existing: choose one (replace existing "
+                         "outputs, or keep those that are up to date)")
 
 
 # ================================================================= the run
@@ -193,121 +219,103 @@ def run(argv=None):
     parser = build_parser()
     args = parser.parse_args(arguments)
     try:
-        index, count = parse_shard(args.shard)
+        shard = parse_shard(args.shard)
         job = make_job(args)
-        if args.levels < 0 or args.jobs < 1:
-            raise ValueError("--levels must be 0 or more and --jobs 1 or more")
+        check_command_line(args, job)
     except ValueError as err:
         parser.error(str(err))   # exits with 2
-    assets = [(src, rel) for src, rel in discover(args.inputs) if shard_of(rel, count) == index]
-    tasks = []
-    for source, relative in assets:
-        destination = output_path(args.out, relative, args.format)
-        tasks.append({"source": str(source), "relative": relative,
-                      "destination": str(destination),
-                      "summary": str(summary_path(args.out, relative))})
-    report = Reporter(len(tasks), quiet=args.quiet)
+    tasks = make_tasks(args.inputs, args.out, args.format, shard)
     if args.dry_run:
         for task in tasks:
             print(f"{task['source']} -> {task['destination']}")
         return EXIT_OK
+    claimed = {}
+    problems = {t["relative"]: _input_problem(t) or collision(t, claimed) for t in tasks}
+    skipped, refusal = _existing_outputs([t for t in tasks if not problems[t["relative"]]],
+                                         job, args)
+    if refusal:
+        print(f"{parser.prog}: error: {refusal}", file=sys.stderr)
+        return EXIT_USAGE
     started = time.perf_counter()
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    results = {}
-    pending = []
-    claimed = {}                      # output path -> the first asset that writes it
+    report = Reporter(len(tasks), quiet=args.quiet)
+    results, pending = {}, []
     for task in tasks:
-        refusal = _refusal(task, args) or _collision(task, claimed)
-        if refusal:
-            results[task["relative"]] = failed_summary(task, refusal)
-            write_json(task["summary"], results[task["relative"]])
-            report.done(results[task["relative"]])
+        relative = task["relative"]
+        if relative in skipped:
+            results[relative] = skipped[relative]
+            report.done(results[relative])
+        elif problems[relative]:
+            results[relative] = failed_summary(task, problems[relative])
+            write_summary(task, results[relative], job)
+            report.done(results[relative])
         else:
             pending.append(task)
-    for summary in run_workers(pending, job, args):
+    jobs = auto_jobs(pending, args.levels) if args.jobs == "auto" else args.jobs
+    for summary in run_workers(pending, job, args, jobs):
         results[summary["relative"]] = summary
         report.done(summary)
     ordered = [results[task["relative"]] for task in tasks]
-    failed = [s for s in ordered if s["status"] != "ok"]
+    failed = [s for s in ordered if s["status"] == "failed"]
+    index, count = shard
     run_summary = {"shard": f"{index}/{count}", "scheme": args.scheme, "levels": args.levels,
-                   "assets": len(ordered), "failed": len(failed),
-                   "seconds": round(time.perf_counter() - started, 3),
+                   "assets": len(ordered), "failed": len(failed), "skipped": len(skipped),
+                   "jobs": jobs, "seconds": round(time.perf_counter() - started, 3),
                    "files": [{"input": s["input"], "output": s["output"], "status": s["status"],
                               "error": s["error"]} for s in ordered]}
     name = "batch-summary.json" if count == 1 else f"batch-summary-shard-{index}-of-{count}.json"
     write_json(Path(args.out) / name, run_summary)
-    report.finish(len(ordered), len(failed), run_summary["seconds"], Path(args.out) / name)
+    report.finish(len(ordered), len(failed), run_summary["seconds"], Path(args.out) / name,
+                  skipped=len(skipped))
     return EXIT_FAILED if failed else EXIT_OK
 
 
-def _refusal(task, args):
-    source, destination = Path(task["source"]), Path(task["destination"])
+def _existing_outputs(tasks, job, args):
+    """({relative: skipped summary} of up-to-date outputs with --skip-existing,
+    the refusal text or None): outputs that exist, or would replace their
+    input, are refused as a whole unless the flags allow them."""
+    skipped, exist, inputs = {}, [], []
+    for task in tasks:
+        source, destination = Path(task["source"]), Path(task["destination"])
+        in_place = destination.resolve() == source.resolve()
+        if in_place and not args.overwrite_inputs:
+            inputs.append(task)
+        elif args.skip_existing and destination.exists() and is_up_to_date(task, job):
+            skipped[task["relative"]] = _skipped_summary(task)
+        elif destination.exists() and not in_place and not args.overwrite:
+            exist.append(task)
+    if inputs:
+        return skipped, (f"{_listed(inputs)} would replace {'its' if len(inputs) == 1 else 'their'}"
+                         f" input; use another --out, or --overwrite-inputs to subdivide in "
+                         f"place")
+    if exist:
+        what = "exist but are not up to date" if args.skip_existing else "exist already"
+        advice = ("use --overwrite to replace them" if args.skip_existing else
+                  "use --skip-existing to keep those that are up to date, or --overwrite "
+                  "to replace them")
+        return skipped, f"{_listed(exist)} {what} (nothing was written); {advice}"
+    return skipped, None
+
+
+def _listed(tasks):
+    names = ", ".join(t["destination"] for t in tasks[:_SHOWN])
+    more = f" and {len(tasks) - _SHOWN} more" if len(tasks) > _SHOWN else ""
+    return f"{len(tasks)} output(s) ({names}{more})"
+
+
+def _skipped_summary(task):
+    return {"relative": task["relative"], "input": task["source"],
+            "output": task["destination"], "status": "skipped", "error": None,
+            "warnings": [], "objects": [], "seconds": 0.0}
+
+
+def _input_problem(task):
+    source = Path(task["source"])
     if not source.is_file():
         return f"{source}: no such file"
     if format_of(source) not in INPUT_FORMATS:
         return f"{source}: not an asset file (expected {', '.join(INPUT_FORMATS)})"
-    if destination.resolve() == source.resolve() and not args.overwrite_inputs:
-        return (f"{destination}: the output would replace its input; "
-                f"use another --out or --overwrite-inputs")
-    if destination.exists() and not (args.overwrite or args.overwrite_inputs):
-        return f"{destination}: exists; use --overwrite to replace it"
     return None
-
-
-def _collision(task, claimed):
-    """Two inputs that would write the same output (car.obj and car.ply with
-    --format glb): the first in order keeps it, the others fail."""
-    key = os.path.normcase(os.path.abspath(task["destination"]))
-    first = claimed.setdefault(key, task["relative"])
-    if first != task["relative"]:
-        return (f"{task['destination']}: {first} writes this output too; "
-                f"put them in separate folders or keep their formats")
-    return None
-
-
-def _failed(task, error):
-    return {"relative": task["relative"], "input": task["source"], "output": None,
-            "format": format_of(task["destination"]), "status": "failed", "error": error,
-            "warnings": [], "seconds": 0.0, "objects": []}
-
-
-class Reporter:
-    """A progress bar on a terminal, a line per asset otherwise, or (quiet)
-    only failures and the last line."""
-
-    def __init__(self, total, quiet=False, stream=None):
-        self.total, self.quiet = total, quiet
-        self.stream = stream or sys.stderr
-        self.bar = self.stream.isatty() and not quiet
-        self.count = self.failures = 0
-
-    def done(self, summary):
-        self.count += 1
-        failed = summary["status"] != "ok"
-        self.failures += failed
-        name = summary.get("relative") or summary["input"]
-        if self.bar:
-            width = 30
-            filled = width * self.count // max(self.total, 1)
-            self.stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] "
-                              f"{self.count}/{self.total} {self.failures} failed  {name[:40]:<40}")
-            if failed:
-                self.stream.write(f"\nFAILED {name}: {summary['error']}\n")
-        elif failed:
-            self.stream.write(f"FAILED {name}: {summary['error']}\n")
-        elif not self.quiet:
-            objects = summary.get("objects") or []
-            faces = sum(o.get("faces_out") or 0 for o in objects)
-            self.stream.write(f"ok {name} -> {summary['output']} ({len(objects)} object(s), "
-                              f"{faces} faces, {summary['seconds']:.2f} s)\n")
-        self.stream.flush()
-
-    def finish(self, total, failed, seconds, summary_file):
-        if self.bar:
-            self.stream.write("\n")
-        self.stream.write(f"{total - failed}/{total} assets ok, {failed} failed in "
-                          f"{seconds:.1f} s; summary: {summary_file}\n")
-        self.stream.flush()
 
 
 def main(argv=None):

@@ -14,9 +14,14 @@ import fnmatch
 import traceback
 from pathlib import Path
 
+from ..schemes.catalog import get_scheme
+from ..schemes.core.errors import OptionError
+from ..schemes.rules.options import (DEFAULT_UV_SMOOTH, check_boundary, check_levels,
+                                     check_uv_smooth)
+
 __all__ = ["BatchError", "INPUT_FORMATS", "OUTPUT_FORMATS", "WELDED_FORMATS", "SETTING_KEYS",
-           "format_of", "file_format", "checked_job", "resolve_settings", "new_summary",
-           "error_location"]
+           "CORE_OPTIONS", "format_of", "file_format", "checked_job", "check_settings",
+           "resolve_settings", "new_summary", "error_location"]
 
 INPUT_FORMATS = ("blend", "obj", "ply", "stl", "glb", "gltf")
 OUTPUT_FORMATS = INPUT_FORMATS
@@ -27,6 +32,9 @@ WELDED_FORMATS = ("ply", "stl", "glb", "gltf")
 
 # Keys of a job (or an override) that are not core options.
 SETTING_KEYS = ("scheme", "levels", "skip")
+# Options of schemes.subdivide() itself; every other option is the scheme's own.
+CORE_OPTIONS = ("boundary", "limit", "use_creases", "uv_smooth", "limit_normals", "max_faces")
+_SWITCHES = ("limit", "use_creases", "limit_normals")
 
 
 class BatchError(Exception):
@@ -72,6 +80,20 @@ def checked_job(job):
     return {"scheme": job["scheme"], "levels": job.get("levels", 1), "options": dict(options),
             "overrides": overrides, "compare": bool(job.get("compare", False)),
             "overwrite": bool(job.get("overwrite", False))}
+
+
+def check_settings(scheme, levels, options):
+    """Raise OptionError (the core's own message) unless ``schemes.subdivide``
+    would accept ``scheme``, ``levels`` and ``options`` (core options and the
+    scheme's own), before any mesh is read."""
+    found = get_scheme(scheme)
+    check_levels(levels)
+    check_boundary(options.get("boundary", "edge_only"))
+    check_uv_smooth(options.get("uv_smooth", DEFAULT_UV_SMOOTH))
+    for name in _SWITCHES:
+        if not isinstance(options.get(name, False), bool):
+            raise OptionError(f"{name} must be true or false, got {options[name]!r}")
+    found.check_options({k: v for k, v in options.items() if k not in CORE_OPTIONS})
 
 
 def resolve_settings(job, name):

@@ -9,6 +9,7 @@ cover every asset exactly once; results are identical across runs and across
 import hashlib
 import json
 import shutil
+import stat
 from pathlib import Path
 
 import pytest
@@ -82,7 +83,9 @@ def test_good_and_broken_assets(library, tmp_path):
         "good/nested/suzanne.glb": "ok", "good/suzanne.blend": "ok",
         "good/suzanne.obj": "ok", "good/suzanne.ply": "ok"}
     errors = {Path(f["input"]).name: f["error"] for f in summary["files"] if f["error"]}
-    assert "non-manifold" in errors["non_manifold.obj"] or "3 faces" in errors["non_manifold.obj"]
+    assert errors["non_manifold.obj"].startswith(str(library / "broken" / "non_manifold.obj"))
+    assert "edge (1, 2) has 3 faces" in errors["non_manifold.obj"]          # the OBJ's numbers
+    assert "the OBJ file's, from 1: 1 at (0, 0, 0), 2 at (1, 0, 0)" in errors["non_manifold.obj"]
     assert all(errors.values())
     # no output for a failed asset, a summary for every asset, no temporary files
     for name in ("empty.stl", "garbage.glb", "non_manifold.obj", "truncated.blend"):
@@ -90,6 +93,9 @@ def test_good_and_broken_assets(library, tmp_path):
         assert json.loads((out / "broken" / f"{name}.json").read_text())["status"] == "failed"
     leftovers = [p for p in out.rglob("*") if p.name.startswith(".")]
     assert leftovers == []
+    # summaries are as readable as the outputs (the mode new files get)
+    modes = {p.suffix: stat.S_IMODE(p.stat().st_mode) for p in out.rglob("*") if p.is_file()}
+    assert len(set(modes.values())) == 1 and set(modes) >= {".json", ".obj", ".glb", ".blend"}
     # face counts equal the core's
     expected = schemes.subdivide(read_obj(SAMPLE), "loop", 1).n_faces
     per_file = json.loads((out / "good" / "suzanne.obj.json").read_text())
