@@ -3,10 +3,12 @@
 
 ``compare_with_catmull_clark(cage, scheme, levels, ...)`` subdivides a cage
 (``PolyMesh``) with one of this project's schemes and with Blender's
-Subdivision Surface modifier (limit surface on) at the same settings, finds
-the nearest points between the two results with ``mathutils.bvhtree`` and
-returns a ``Comparison`` (``pipeline/comparison.py``: counts, times,
-distances, area, volume, smoothness). ``write_distance`` puts the
+Subdivision Surface modifier at the same settings (the same limit-surface
+setting too: like with like), finds the nearest points between the two
+results with ``mathutils.bvhtree`` and returns a ``Comparison``
+(``pipeline/comparison.py``: counts, times, distances, area, volume,
+smoothness). ``blender_reference`` makes Blender's side once for several
+schemes (the report). ``write_distance`` puts the
 per-vertex distance on a Blender mesh as an attribute and a colour ramp;
 ``heat_material`` shows that colour in Cycles and EEVEE; the operator
 ``OBJECT_OT_subdivision_schemes_compare`` does all of it for the active
@@ -25,7 +27,7 @@ from mathutils.bvhtree import BVHTree
 
 from .. import schemes
 from ..pipeline.colours import heat_colors
-from ..pipeline.comparison import Comparison, measure
+from ..pipeline.comparison import Comparison, measure, mesh_figures
 from ..pipeline import distances
 from . import compat, live_modifier
 from .common import (CONFIRM_FACES, boundary_property, levels_property,
@@ -33,8 +35,9 @@ from .common import (CONFIRM_FACES, boundary_property, levels_property,
                      use_creases_property, uv_smooth_property)
 from .mesh_io import copy_materials, mesh_to_polymesh, polymesh_to_mesh
 
-__all__ = ["Comparison", "compare_with_catmull_clark", "blender_catmull_clark",
-           "distance_stats", "point_surface_distances", "write_distance", "heat_colors",
+__all__ = ["Comparison", "Reference", "Surface", "compare_with_catmull_clark",
+           "blender_reference", "blender_catmull_clark", "distance_stats",
+           "point_surface_distances", "vertex_distances", "write_distance", "heat_colors",
            "heat_material", "show_attribute_colors", "OBJECT_OT_subdivision_schemes_compare",
            "PROPERTY", "DISTANCE_NAME", "MATERIAL_NAME"]
 
@@ -55,15 +58,20 @@ UV_SMOOTH = {"none": "NONE", "preserve_corners": "PRESERVE_CORNERS",
 def compare_with_catmull_clark(cage, scheme, levels=2, *, boundary="edge_only",
                                use_creases=True, limit=False,
                                uv_smooth="preserve_boundaries", quality=3,
-                               chordal_error=False, **scheme_options) -> Comparison:
-    """Subdivide ``cage`` with ``scheme`` and with Blender's Catmull-Clark (limit
-    surface on, ``quality`` as given) and measure both (``docs/comparison.md``).
+                               chordal_error=False, reference=None,
+                               **scheme_options) -> Comparison:
+    """Subdivide ``cage`` with ``scheme`` and with Blender's Catmull-Clark at the
+    same levels, boundary, creases, UV smoothing and limit-surface setting
+    (``limit``: both on their limit surfaces, else both their level-``levels``
+    meshes; ``quality`` is Blender's for its limit surface) and measure both
+    (``docs/comparison.md``).
 
-    ``limit`` applies to the scheme only (Blender's result is always on its
-    limit surface).  ``chordal_error=True`` also evaluates Blender at
-    ``levels + 1`` to estimate how far the level-``levels`` reference surface
-    is from the limit surface.  The scheme runs first: a cage it refuses
-    raises its ``schemes.SubdivisionError`` before Blender is touched."""
+    ``reference``: a ``blender_reference`` of this cage at these settings, made
+    once and shared (the report); None makes one.  ``chordal_error=True``
+    also evaluates Blender's limit surface at ``levels + 1`` to estimate how
+    far the reference surface is from the limit surface.  The scheme runs
+    first: a cage it refuses raises its ``schemes.SubdivisionError`` before
+    Blender is touched."""
     cage = _own_polymesh(cage)
     levels = int(levels)
     if levels < 1:
@@ -77,22 +85,47 @@ def compare_with_catmull_clark(cage, scheme, levels=2, *, boundary="edge_only",
     result = schemes.subdivide(cage, scheme, levels, boundary=boundary, limit=limit,
                                use_creases=use_creases, uv_smooth=uv_smooth, **scheme_options)
     scheme_time = time.perf_counter() - start
-    blender = dict(boundary=boundary, use_creases=use_creases, uv_smooth=uv_smooth,
-                   quality=quality)
-    reference, cc_time = blender_catmull_clark(cage, levels, **blender)
-
-    forward = point_surface_distances(result.positions, reference)
-    backward = point_surface_distances(reference.positions, result)
+    blender = dict(boundary=boundary, use_creases=bool(use_creases), uv_smooth=uv_smooth,
+                   quality=int(quality), limit=bool(limit))
+    if reference is None:
+        reference = blender_reference(cage, levels, **blender)
+    elif (reference.levels, reference.settings) != (levels, blender):
+        raise ValueError(f"the reference is level {reference.levels} with {reference.settings}, "
+                         f"not level {levels} with {blender}")
+    forward = vertex_distances(result, reference.surface)
+    backward = vertex_distances(reference.mesh, Surface(result))
     chordal = None
     if chordal_error:
-        finer, _ = blender_catmull_clark(cage, levels + 1, **blender)
-        chordal = distances.summarize(point_surface_distances(finer.positions, reference))
-    return measure(cage, scheme, levels, result, reference, forward, backward,
-                   times={"scheme": scheme_time, "catmull_clark": cc_time},
+        finer, _ = blender_catmull_clark(cage, levels + 1, **dict(blender, limit=True))
+        chordal = distances.summarize(vertex_distances(finer, reference.surface))
+    return measure(cage, scheme, levels, result, reference.mesh, forward, backward,
+                   times={"scheme": scheme_time, "catmull_clark": reference.seconds},
                    settings={"boundary": boundary, "use_creases": bool(use_creases),
                              "limit": bool(limit), "uv_smooth": uv_smooth,
                              "quality": int(quality), "options": dict(scheme_options)},
-                   chordal_error=chordal)
+                   chordal_error=chordal, known=reference.figures)
+
+
+class Reference:
+    """Blender's side of comparisons at one level and settings: its result
+    (``mesh``), the seconds it took, its surface (``Surface``) and its
+    ``mesh_figures`` with the cage's, all made once."""
+
+    def __init__(self, cage, levels, settings, mesh, seconds):
+        self.levels, self.settings = levels, settings
+        self.mesh, self.seconds = mesh, seconds
+        self.surface = Surface(mesh)
+        self.figures = {"cage": mesh_figures(cage), "catmull_clark": mesh_figures(mesh)}
+
+
+def blender_reference(cage, levels, *, boundary="edge_only", use_creases=True,
+                      uv_smooth="preserve_boundaries", quality=3, limit=False):
+    """The ``Reference`` of ``cage``: Blender's Catmull-Clark at these settings."""
+    cage = _own_polymesh(cage)
+    settings = dict(boundary=boundary, use_creases=bool(use_creases), uv_smooth=uv_smooth,
+                    quality=int(quality), limit=bool(limit))
+    mesh, seconds = blender_catmull_clark(cage, int(levels), **settings)
+    return Reference(cage, int(levels), settings, mesh, seconds)
 
 
 def _own_polymesh(mesh):
@@ -110,9 +143,9 @@ def _own_polymesh(mesh):
 
 
 def blender_catmull_clark(cage, levels, *, boundary="edge_only", use_creases=True,
-                          uv_smooth="preserve_boundaries", quality=3):
-    """(PolyMesh, seconds): Blender's Subdivision Surface (Catmull-Clark, limit
-    surface on) of ``cage`` on a temporary object linked to the current scene
+                          uv_smooth="preserve_boundaries", quality=3, limit=True):
+    """(PolyMesh, seconds): Blender's Subdivision Surface (Catmull-Clark, Use
+    Limit Surface = ``limit``) of ``cage`` on a temporary object linked to the current scene
     for the evaluation only.  The time covers ``evaluated_depsgraph_get`` and
     ``to_mesh`` (in background mode Blender defers the tessellation to
     ``to_mesh``).  The temporary object and its mesh are removed again, on
@@ -129,7 +162,7 @@ def blender_catmull_clark(cage, levels, *, boundary="edge_only", use_creases=Tru
         mod.levels = mod.render_levels = int(levels)
         mod.boundary_smooth = BOUNDARY[boundary]
         mod.use_creases = bool(use_creases)
-        mod.use_limit_surface = True
+        mod.use_limit_surface = bool(limit)
         mod.quality = int(quality)
         mod.uv_smooth = UV_SMOOTH[uv_smooth]
         start = time.perf_counter()
@@ -149,38 +182,63 @@ def blender_catmull_clark(cage, levels, *, boundary="edge_only", use_creases=Tru
 
 # ================================================================ distances
 def distance_stats(points_mesh, surface_mesh, *, two_sided=True):
-    """({"mean", "rms", "max", "hausdorff"}, (V,) per-vertex distances) from
-    every vertex of ``points_mesh`` to the surface of ``surface_mesh`` (both
-    PolyMeshes).  ``hausdorff`` is two-sided (also the largest distance from
+    """({"mean", "rms", "max", "hausdorff", ...}, (V,) per-vertex distances)
+    from every vertex of ``points_mesh`` on a face to the surface of
+    ``surface_mesh`` (both PolyMeshes; NaN at vertices on no face).
+    ``hausdorff`` is two-sided (also the largest distance from
     ``surface_mesh``'s vertices to ``points_mesh``'s surface; those are
     summarised under "reverse"); with ``two_sided=False`` it is None."""
-    forward = point_surface_distances(points_mesh.positions, surface_mesh)
+    forward = vertex_distances(points_mesh, Surface(surface_mesh))
     if not two_sided:
         return {**distances.summarize(forward), "hausdorff": None}, forward
-    backward = point_surface_distances(surface_mesh.positions, points_mesh)
+    backward = vertex_distances(surface_mesh, Surface(points_mesh))
     return distances.two_sided(forward, backward), forward
 
 
+class Surface:
+    """The surface of a PolyMesh for nearest-point queries: its
+    ``schemes.metrics.triangulation`` (quads and n-gons split around their
+    centre) in a ``mathutils.bvhtree``, built once."""
+
+    def __init__(self, mesh):
+        self.positions, self.triangles, _ = schemes.metrics.triangulation(mesh)
+        if len(self.triangles) == 0:
+            raise schemes.GeometryError("the surface to measure distances to has no faces")
+        self.tree = BVHTree.FromPolygons(self.positions.tolist(), self.triangles.tolist(),
+                                         all_triangles=True, epsilon=0.0)
+
+    def distances(self, points):
+        """(N,) distance from each point to the nearest point of the surface:
+        the BVH search (float32, about 7 us a point), then the exact distance
+        to the found triangle in float64."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        find = self.tree.find_nearest
+        nearest = np.fromiter((find(p)[2] for p in points.tolist()), dtype=np.int64,
+                              count=len(points))
+        return distances.distances_to_triangles(points, self.positions, self.triangles,
+                                                nearest)
+
+
 def point_surface_distances(points, surface_mesh):
-    """(N,) distance from each point to the nearest point of ``surface_mesh``
-    (``schemes.metrics.triangulation`` of its faces: quads and n-gons split
-    around their centre): ``mathutils.bvhtree`` search (float32, about 7 us a
-    point), then the exact distance to the found triangle in float64."""
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    positions, triangles, _ = schemes.metrics.triangulation(surface_mesh)
-    if len(triangles) == 0:
-        raise schemes.GeometryError("the surface to measure distances to has no faces")
-    tree = BVHTree.FromPolygons(positions.tolist(), triangles.tolist(),
-                                all_triangles=True, epsilon=0.0)
-    find = tree.find_nearest
-    nearest = np.fromiter((find(p)[2] for p in points.tolist()), dtype=np.int64,
-                          count=len(points))
-    return distances.distances_to_triangles(points, positions, triangles, nearest)
+    """(N,) distance from each point to the nearest point of ``surface_mesh``'s
+    surface (``Surface``)."""
+    return Surface(surface_mesh).distances(points)
+
+
+def vertex_distances(mesh, surface):
+    """(V,) distance from each vertex of ``mesh`` to ``surface`` (a
+    ``Surface``); NaN at vertices on no face, which are not on ``mesh``'s
+    surface (``distances.on_faces``)."""
+    out = np.full(mesh.n_vertices, np.nan)
+    used = distances.on_faces(mesh)
+    out[used] = surface.distances(np.asarray(mesh.positions)[used])
+    return out
 
 
 # ================================================================ Blender side
 def write_distance(mesh, distances, *, name=DISTANCE_NAME, maximum=None):
-    """Write ``distances`` (one per vertex) on the Blender mesh as the FLOAT
+    """Write ``distances`` (one per vertex; NaN where not measured, at vertices
+    on no face) on the Blender mesh as the FLOAT
     POINT attribute ``name`` and, through ``heat_colors``, as the FLOAT_COLOR
     POINT attribute ``name + "_color"``, made the active and the render
     (default) colour attribute.  Existing attributes of those names are
@@ -262,8 +320,8 @@ class OBJECT_OT_subdivision_schemes_compare(bpy.types.Operator):
     quality: IntProperty(name="Quality", default=3, min=1, max=10,
                          description="Blender's limit-surface accuracy (its modifier's Quality; "
                                      "higher is exact at boundary corners and darts)")
-    use_limit_surface: limit_surface_property("Place the scheme's vertices on its limit "
-                                              "surface (Blender's are always on theirs)")
+    use_limit_surface: limit_surface_property("Place the vertices on the limit surface, the "
+                                              "scheme's and Blender's alike")
     modifier: StringProperty(name="Modifier", options={'HIDDEN', 'SKIP_SAVE'},
                              description="Live modifier whose scheme options to use")
 

@@ -21,12 +21,12 @@ def linear_to_srgb(c):
 
 def heat_colors(values, maximum=None):
     """(N, 4) float32 linear RGBA: blue -> green -> yellow -> red over
-    0 .. ``maximum`` (default the largest value; everything blue when that
-    is 0), interpolated in sRGB and converted to scene-linear as Blender's
-    FLOAT_COLOR attributes hold colour."""
+    0 .. ``maximum`` (default the largest finite value; everything blue when
+    that is 0), interpolated in sRGB and converted to scene-linear as
+    Blender's FLOAT_COLOR attributes hold colour. NaN (not measured) is blue."""
     values = np.asarray(values, dtype=np.float64)
     if maximum is None:
-        maximum = float(values.max(initial=0.0))
+        maximum = float(values[np.isfinite(values)].max(initial=0.0))
     t = np.clip(np.nan_to_num(values / maximum if maximum > 0 else values * 0.0), 0.0, 1.0)
     x = t * (len(_RAMP) - 1)
     low = np.minimum(x.astype(np.int64), len(_RAMP) - 2)

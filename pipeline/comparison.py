@@ -13,11 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import schemes
-from .distances import two_sided
+from .distances import bounding_diagonal, two_sided
 from .jsonable import jsonable
 from .labels import scheme_label
 
-__all__ = ["Comparison", "measure", "relative_change"]
+__all__ = ["Comparison", "measure", "mesh_figures", "smoothness", "relative_change",
+           "ROBUST_PERCENTILE"]
+
+ROBUST_PERCENTILE = 99      # the curvature figure one near-degenerate vertex cannot dominate
 
 
 @dataclass
@@ -54,14 +57,23 @@ class Comparison:
     def summary(self) -> str:
         """One line for a report."""
         d, a, v = self.distance, self.area, self.volume
-        area = "" if a["scheme_change"] is None else f"; area {a['scheme_change']:+.2%}"
-        volume = "" if v["scheme_change"] is None else f", volume {v['scheme_change']:+.2%}"
-        return (f"{scheme_label(self.scheme)} L{self.levels} vs Blender Catmull-Clark: "
-                f"Hausdorff {d['hausdorff']:.3g}, mean {d['mean']:.3g}, RMS {d['rms']:.3g}; "
-                f"faces {self.counts['scheme'][1]:,} / {self.counts['catmull_clark'][1]:,}; "
-                f"{area}{volume}; "
-                f"{self.times['scheme'] * 1e3:.0f} ms / "
-                f"{self.times['catmull_clark'] * 1e3:.0f} ms")
+        relative = d["relative"]["hausdorff"]
+        share = "" if relative is None else f" ({relative:.2%} of the diagonal)"
+        parts = [f"Hausdorff {d['hausdorff']:.3g}{share}, mean {d['mean']:.3g}, "
+                 f"RMS {d['rms']:.3g}",
+                 f"faces {self.counts['scheme'][1]:,} / {self.counts['catmull_clark'][1]:,}"]
+        changes = [f"{what} {value:+.2%}" for what, value in
+                   (("area", a["scheme_change"]), ("volume", v["scheme_change"]))
+                   if value is not None]
+        if changes:
+            parts.append(", ".join(changes))
+        parts.append(f"{self.times['scheme'] * 1e3:.0f} ms / "
+                     f"{self.times['catmull_clark'] * 1e3:.0f} ms")
+        if d["points_on_no_face"]:
+            parts.append(f"vertices on no face left out: {d['points_on_no_face']}")
+        return (f"{scheme_label(self.scheme)} L{self.levels} vs Blender Catmull-Clark "
+                f"(limit surface {'on' if self.settings.get('limit') else 'off'}): "
+                + "; ".join(parts))
 
 
 def relative_change(value, base):
@@ -71,24 +83,50 @@ def relative_change(value, base):
     return (value - base) / abs(base)
 
 
+def smoothness(mesh):
+    """``schemes.metrics.smoothness`` with the ``ROBUST_PERCENTILE``-th
+    percentile of |Gaussian curvature| ("p99") beside its maximum."""
+    figures = schemes.metrics.smoothness(mesh)
+    curvature = np.abs(schemes.metrics.gaussian_curvature(mesh))
+    curvature = curvature[np.isfinite(curvature)]
+    figures["gaussian_curvature"]["p99"] = (
+        float(np.percentile(curvature, ROBUST_PERCENTILE)) if len(curvature) else float("nan"))
+    return figures
+
+
+def mesh_figures(mesh):
+    """{"area", "volume", "smoothness"} of one mesh (computed once for a mesh
+    that several comparisons share: the cage, Blender's result)."""
+    return {"area": schemes.metrics.surface_area(mesh),
+            "volume": schemes.metrics.signed_volume(mesh), "smoothness": smoothness(mesh)}
+
+
 def measure(cage, scheme, levels, result, reference, forward, backward, *, times,
-            settings, chordal_error=None) -> Comparison:
+            settings, chordal_error=None, known=None) -> Comparison:
     """The Comparison of ``result`` (the scheme's) with ``reference``
     (Blender's Catmull-Clark) of ``cage``: ``forward`` are the distances of
     the result's vertices to the reference surface, ``backward`` those of
-    the reference's vertices to the result's surface."""
+    the reference's vertices to the result's surface (NaN at vertices on no
+    face). ``known``: ``mesh_figures`` already computed, by "cage" and
+    "catmull_clark". Distances are also given relative to the diagonal of
+    the cage's bounding box (``distance["relative"]``)."""
     meshes = {"cage": cage, "scheme": result, "catmull_clark": reference}
-    area = {k: schemes.metrics.surface_area(m) for k, m in meshes.items()}
-    volume = {k: schemes.metrics.signed_volume(m) for k, m in meshes.items()}
+    figures = {k: (known or {}).get(k) or mesh_figures(m) for k, m in meshes.items()}
+    area = {k: f["area"] for k, f in figures.items()}
+    volume = {k: f["volume"] for k, f in figures.items()}
     for name in ("scheme", "catmull_clark"):
         area[name + "_change"] = relative_change(area[name], area["cage"])
         volume[name + "_change"] = relative_change(volume[name], volume["cage"])
+    distance = two_sided(forward, backward)
+    diagonal = bounding_diagonal(cage)
+    distance["diagonal"] = diagonal
+    distance["relative"] = {k: (distance[k] / diagonal if diagonal > 0 else None)
+                            for k in ("mean", "rms", "max", "hausdorff")}
     return Comparison(
         scheme=scheme, levels=levels,
         counts={k: (m.n_vertices, m.n_faces) for k, m in meshes.items()},
-        times=times, distance=two_sided(forward, backward), per_vertex_distance=forward,
+        times=times, distance=distance, per_vertex_distance=forward,
         area=area, volume=volume,
-        smoothness={"scheme": schemes.metrics.smoothness(result),
-                    "catmull_clark": schemes.metrics.smoothness(reference)},
+        smoothness={k: figures[k]["smoothness"] for k in ("scheme", "catmull_clark")},
         result=result, reference=reference, reference_distance=backward,
         settings=settings, chordal_error=chordal_error)

@@ -5,11 +5,16 @@ The nearest triangle of each point is found elsewhere (Blender's float32 BVH,
 ``operators/compare.py``); ``point_triangle_distance`` then measures the
 distance to it in float64, so identical meshes give exactly 0 and a known
 offset gives that offset to 1e-15.
+
+Surface distances are between surfaces: a vertex on no face (a loose or
+stray vertex) is not a point of its mesh's surface. Its distance is NaN
+(``on_faces`` tells which), summaries leave it out and count it.
 """
 
 import numpy as np
 
-__all__ = ["point_triangle_distance", "distances_to_triangles", "summarize", "two_sided"]
+__all__ = ["point_triangle_distance", "distances_to_triangles", "on_faces", "summarize",
+           "two_sided", "bounding_diagonal"]
 
 
 def _dot(u, v):
@@ -61,9 +66,24 @@ def distances_to_triangles(points, positions, triangles, nearest):
                                    positions[tri[:, 2]])
 
 
+def on_faces(mesh):
+    """(V,) True at the vertices of ``mesh`` (a PolyMesh) that some face uses."""
+    return np.bincount(np.asarray(mesh.corner_verts, dtype=np.int64),
+                       minlength=mesh.n_vertices)[:mesh.n_vertices] > 0
+
+
+def bounding_diagonal(mesh):
+    """Length of the diagonal of the bounding box of the vertices on faces
+    (a stray vertex does not stretch it); 0 for a mesh without faces."""
+    used = np.asarray(mesh.positions, dtype=np.float64)[on_faces(mesh)]
+    return float(np.linalg.norm(used.max(0) - used.min(0))) if len(used) else 0.0
+
+
 def summarize(values):
-    """{"mean", "rms", "max"} of distances (zeros for none)."""
+    """{"mean", "rms", "max"} of distances, NaN (points on no face) left out
+    (zeros for none)."""
     values = np.asarray(values, dtype=np.float64)
+    values = values[~np.isnan(values)]
     if len(values) == 0:
         return {"mean": 0.0, "rms": 0.0, "max": 0.0}
     return {"mean": float(values.mean()), "rms": float(np.sqrt(np.mean(values ** 2))),
@@ -73,8 +93,16 @@ def summarize(values):
 def two_sided(forward, backward):
     """The summary of ``forward`` (a mesh's vertices to the other surface) with
     the two-sided Hausdorff distance of the vertex samples and the summary of
-    ``backward`` (the other way) under "reverse"."""
-    stats = summarize(forward)
-    stats["hausdorff"] = max(stats["max"], float(np.max(backward, initial=0.0)))
-    stats["reverse"] = summarize(backward)
+    ``backward`` (the other way) under "reverse"; each with ``samples`` (the
+    vertices measured) and ``points_on_no_face`` (those left out, NaN)."""
+    stats, reverse = _counted(forward), _counted(backward)
+    stats["hausdorff"] = max(stats["max"], reverse["max"])
+    stats["reverse"] = reverse
     return stats
+
+
+def _counted(values):
+    values = np.asarray(values, dtype=np.float64)
+    missing = int(np.isnan(values).sum())
+    return {**summarize(values), "samples": len(values) - missing,
+            "points_on_no_face": missing}

@@ -115,6 +115,54 @@ def test_our_catmull_clark_is_blenders_limit_surface(compare, name, levels):
                                                          abs=1e-5)
 
 
+@pytest.mark.parametrize("limit", [False, True])
+def test_catmull_clark_is_compared_like_with_like(compare, limit):
+    """Blender's side has the scheme's limit-surface setting: our Catmull-Clark
+    is then Blender's to 1e-6 either way (with the limit surface off the
+    reference is Blender's level-2 mesh, not the limit surface), and both
+    area changes agree."""
+    result = compare.compare_with_catmull_clark(meshes.suzanne(), "catmull_clark", 2,
+                                                limit=limit)
+    assert result.settings["limit"] is limit
+    assert result.distance["hausdorff"] <= TOLERANCE
+    assert result.area["scheme_change"] == pytest.approx(result.area["catmull_clark_change"],
+                                                         abs=1e-6)
+    loop = compare.compare_with_catmull_clark(meshes.suzanne(), "loop", 2, limit=limit)
+    assert loop.distance["hausdorff"] > 1e-3
+
+
+def test_vertices_on_no_face_are_left_out_and_counted(compare):
+    """A stray vertex is no point of the surface: the cube's figures do not
+    change when one is added far away; it is counted, and its per-vertex
+    distance is NaN."""
+    cube = meshes.cube()
+    stray = schemes.PolyMesh.from_faces(np.vstack([cube.positions, [[7.0, 5.0, 3.0]]]),
+                                        [cube.corner_verts[a:b] for a, b in
+                                         zip(cube.face_offsets[:-1], cube.face_offsets[1:])])
+    plain = compare.compare_with_catmull_clark(cube, "loop", 2)
+    loose = compare.compare_with_catmull_clark(stray, "loop", 2)
+    assert plain.distance["hausdorff"] < 0.2
+    for key in ("mean", "rms", "max", "hausdorff", "diagonal"):
+        assert loose.distance[key] == pytest.approx(plain.distance[key], abs=1e-12), key
+    assert (plain.distance["points_on_no_face"], loose.distance["points_on_no_face"]) == (0, 1)
+    assert loose.distance["reverse"]["points_on_no_face"] == 1       # Blender keeps it too
+    assert loose.distance["samples"] == plain.distance["samples"]
+    assert np.isnan(loose.per_vertex_distance).sum() == 1
+    assert loose.area["scheme"] == pytest.approx(plain.area["scheme"])
+    assert loose.summary().endswith("; vertices on no face left out: 1")
+
+
+def test_a_shared_reference_gives_the_same_figures(compare):
+    cage = meshes.suzanne()
+    reference = compare.blender_reference(cage, 1)
+    alone = compare.compare_with_catmull_clark(cage, "doo_sabin", 1)
+    shared = compare.compare_with_catmull_clark(cage, "doo_sabin", 1, reference=reference)
+    assert shared.distance == alone.distance and shared.area == alone.area
+    with pytest.raises(ValueError, match="the reference is level 1"):
+        compare.compare_with_catmull_clark(cage, "doo_sabin", 1, limit=True,
+                                           reference=reference)
+
+
 @pytest.mark.parametrize("levels", [1, 2])
 def test_at_boundary_corners_and_darts_blender_needs_quality_10(compare, levels):
     """At a one-face boundary corner ("All") and at darts Blender's quality-3
@@ -151,6 +199,9 @@ def test_other_schemes_are_measurably_different(compare):
     for scheme in schemes.SCHEMES:
         result = compare.compare_with_catmull_clark(torus, scheme, 2)
         assert np.isfinite(result.per_vertex_distance).all()
+        if scheme == "catmull_clark":       # like with like: Blender's own, to 1e-6
+            assert result.distance["hausdorff"] <= TOLERANCE
+            continue
         assert 1e-4 < result.distance["hausdorff"] < 0.35, scheme      # < the tube radius
     # an interpolating scheme keeps the cage's vertices: they are on the
     # cage, so their distance to the (shrunken) limit surface is positive

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from subdivision_schemes.pipeline.distances import (distances_to_triangles,
-                                                    point_triangle_distance, summarize,
-                                                    two_sided)
+from subdivision_schemes import schemes
+from subdivision_schemes.pipeline.distances import (bounding_diagonal, distances_to_triangles,
+                                                    on_faces, point_triangle_distance,
+                                                    summarize, two_sided)
 
 
 def test_point_triangle_distance_regions():
@@ -58,3 +59,16 @@ def test_distances_to_chosen_triangles_and_summaries():
     assert summarize(np.array([])) == {"mean": 0.0, "rms": 0.0, "max": 0.0}
     stats = two_sided(np.array([1.0, 2.0]), np.array([5.0]))
     assert stats["hausdorff"] == 5.0 and stats["max"] == 2.0 and stats["reverse"]["max"] == 5.0
+
+
+def test_points_on_no_face_are_left_out_and_counted():
+    mesh = schemes.PolyMesh.from_faces([[0, 0, 0], [1, 0, 0], [0, 1, 0], [50, 50, 50]],
+                                       [[0, 1, 2]])
+    assert on_faces(mesh).tolist() == [True, True, True, False]
+    assert bounding_diagonal(mesh) == pytest.approx(math.sqrt(2))     # not stretched to 50
+    assert summarize(np.array([1.0, np.nan, 3.0])) == {"mean": 2.0, "rms": math.sqrt(5.0),
+                                                       "max": 3.0}
+    stats = two_sided(np.array([1.0, np.nan]), np.array([np.nan, np.nan, 0.5]))
+    assert (stats["max"], stats["hausdorff"]) == (1.0, 1.0)
+    assert (stats["samples"], stats["points_on_no_face"]) == (1, 1)
+    assert (stats["reverse"]["samples"], stats["reverse"]["points_on_no_face"]) == (1, 2)

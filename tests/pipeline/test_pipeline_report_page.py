@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from subdivision_schemes import schemes
 from subdivision_schemes.pipeline.comparison import measure, relative_change
@@ -43,8 +44,16 @@ def test_measure_counts_changes_and_distances():
     data = c.as_dict()
     assert json.loads(json.dumps(data)) == data           # plain JSON, tuples as lists
     assert data["counts"]["cage"] == [8, 6]
+    assert c.distance["diagonal"] == pytest.approx(2 * math.sqrt(3))
+    assert c.distance["relative"]["hausdorff"] == pytest.approx(0.2 / (2 * math.sqrt(3)))
+    assert c.distance["samples"] == c.counts["scheme"][0] and c.distance["points_on_no_face"] == 0
+    assert c.smoothness["scheme"]["gaussian_curvature"]["p99"] <= \
+        c.smoothness["scheme"]["gaussian_curvature"]["max"]
     line = c.summary()
-    assert line.startswith("Loop L1 vs Blender Catmull-Clark: Hausdorff 0.2") and "2 ms / 4 ms" in line
+    assert line == ("Loop L1 vs Blender Catmull-Clark (limit surface off): Hausdorff 0.2 "
+                    "(5.77% of the diagonal), mean 0.05, RMS 0.0583; faces 48 / 24; "
+                    f"area {c.area['scheme_change']:+.2%}, volume {c.volume['scheme_change']:+.2%}; "
+                    "2 ms / 4 ms")
 
 
 def test_relative_change_and_jsonable():
