@@ -17,10 +17,7 @@ from .distances import bounding_diagonal, two_sided
 from .jsonable import jsonable
 from .labels import scheme_label
 
-__all__ = ["Comparison", "measure", "mesh_figures", "smoothness", "relative_change",
-           "ROBUST_PERCENTILE"]
-
-ROBUST_PERCENTILE = 99      # the curvature figure one near-degenerate vertex cannot dominate
+__all__ = ["Comparison", "measure", "mesh_figures", "relative_change"]
 
 
 @dataclass
@@ -83,22 +80,12 @@ def relative_change(value, base):
     return (value - base) / abs(base)
 
 
-def smoothness(mesh):
-    """``schemes.metrics.smoothness`` with the ``ROBUST_PERCENTILE``-th
-    percentile of |Gaussian curvature| ("p99") beside its maximum."""
-    figures = schemes.metrics.smoothness(mesh)
-    curvature = np.abs(schemes.metrics.gaussian_curvature(mesh))
-    curvature = curvature[np.isfinite(curvature)]
-    figures["gaussian_curvature"]["p99"] = (
-        float(np.percentile(curvature, ROBUST_PERCENTILE)) if len(curvature) else float("nan"))
-    return figures
-
-
 def mesh_figures(mesh):
     """{"area", "volume", "smoothness"} of one mesh (computed once for a mesh
     that several comparisons share: the cage, Blender's result)."""
     return {"area": schemes.metrics.surface_area(mesh),
-            "volume": schemes.metrics.signed_volume(mesh), "smoothness": smoothness(mesh)}
+            "volume": schemes.metrics.signed_volume(mesh),
+            "smoothness": schemes.metrics.smoothness(mesh)}
 
 
 def measure(cage, scheme, levels, result, reference, forward, backward, *, times,

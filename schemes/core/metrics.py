@@ -223,13 +223,16 @@ def gaussian_curvature(mesh):
 
 # ------------------------------------------------------------------ statistics
 def statistics(values):
-    """{"mean", "rms", "max", "count"} of the finite values (NaN when none)."""
+    """{"mean", "rms", "max", "p99", "count"} of the finite values (NaN when
+    none); ``p99``, the 99th percentile, is what one outlier cannot move."""
     values = np.asarray(values, dtype=REAL).ravel()
     values = values[np.isfinite(values)]
     if len(values) == 0:
-        return {"mean": float("nan"), "rms": float("nan"), "max": float("nan"), "count": 0}
+        return {"mean": float("nan"), "rms": float("nan"), "max": float("nan"),
+                "p99": float("nan"), "count": 0}
     return {"mean": float(values.mean()), "rms": float(np.sqrt(np.mean(values ** 2))),
-            "max": float(values.max()), "count": int(len(values))}
+            "max": float(values.max()), "p99": float(np.percentile(values, 99)),
+            "count": int(len(values))}
 
 
 def dihedral_stats(mesh):

@@ -131,7 +131,14 @@ def test_tetrahedron_dihedral_angle():
 def test_no_interior_edge_gives_nan_statistics():
     triangle = schemes.PolyMesh.from_faces(np.eye(3), [[0, 1, 2]])
     stats = metrics.dihedral_stats(triangle)
-    assert stats["count"] == 0 and math.isnan(stats["mean"])
+    assert stats["count"] == 0 and math.isnan(stats["mean"]) and math.isnan(stats["p99"])
+
+
+def test_the_99th_percentile_is_not_moved_by_one_outlier():
+    values = np.concatenate([np.linspace(0.0, 1.0, 1001), [1e6, np.nan]])
+    stats = metrics.statistics(values)
+    assert stats["max"] == 1e6 and stats["count"] == 1002
+    assert stats["p99"] == pytest.approx(np.percentile(values[:-1], 99)) and stats["p99"] < 1.0
 
 
 # ---------------------------------------------------------------- curvature
