@@ -11,19 +11,23 @@ module compares and renders; ``pipeline/`` composes the pictures
 
 What it writes, into ``out_dir``:
 
-- ``compare_<scheme>.png``: three panels side by side, rendered with the same
-  camera: the cage (flat, with its wireframe), the scheme's result coloured by
-  its distance to the Catmull-Clark result (the colour attribute written by
-  ``compare.write_distance``), and the Catmull-Clark result. A title strip
-  above and a legend strip below (the colour bar with its distance scale and
-  the face counts) are drawn with NumPy (a 3x5 bitmap font, no font files).
-  Size: ``picture_shape(size)``.
-- ``index.html`` and ``report.md``: a summary table of all schemes, then per
-  scheme the picture and a table of the figures (counts, times and their
-  ratio, distances, area and volume, smoothness). Numbers are formatted by
-  ``fmt``.
+- ``compare_<scheme>.png``: four panels side by side (``pipeline/picture.py``):
+  the cage (flat, with its wireframe) and the Catmull-Clark result from the
+  front, and between them the scheme's result coloured by its distance to
+  Catmull-Clark (the colour attribute written by ``compare.write_distance``)
+  from the front and from a second view facing its largest distance, or from
+  the back when the front shows it (``pipeline/views.py``), the spot ringed
+  where a view shows it. A title strip above and a legend strip below (every
+  panel's face count, the colour bar with its distance scale) are drawn with
+  NumPy (a 3x5 bitmap font, no font files). Size: ``picture_shape(size)``.
+- ``index.html`` and ``report.md``: what the reference is and how distances
+  are measured, a summary table of all schemes, then per scheme the picture
+  and tables of the figures (counts, times and their ratio, distances, also
+  relative to the bounding-box diagonal, area and volume, smoothness). Numbers
+  are formatted by ``fmt``.
 - ``report.json``: ``{"comparisons": {scheme: Comparison.as_dict()}, ...}``
-  plus the settings, the pictures, errors and the measured times.
+  plus the settings, the pictures and their views, errors and the measured
+  times.
 
 Everything is first written into a hidden staging folder inside ``out_dir``
 and moved into place only when the whole report succeeded; on an error the
@@ -34,12 +38,13 @@ alone.
 Rendering happens in a scene built for the report (``bpy.data.scenes.new``),
 never the user's: its objects, meshes, materials, camera, light, world and
 the images read back are removed afterwards, also on errors, and so is the
-"Render Result" image unless it existed before. Engines: Cycles on the CPU
-(default; 16 samples, no denoising, fixed seed: about 0.4 s per 320x320
-panel on 2 cores) or Workbench (about 0.1 s per panel after a first, slower
-one), both with the Standard view transform so the heat colours are not
-tone-mapped. The cage and Catmull-Clark panels are rendered once and shared
-by every scheme.
+"Render Result" image unless it existed before. Engines: Workbench (default:
+studio light, FXAA, no specular highlight on the heat colours; about 0.2 s per
+320x320 panel on 2 cores after a first, slower one) or Cycles on the CPU (16
+samples, no denoising, fixed seed: about 0.6 s per panel), both with the
+Standard view transform so the heat colours are not tone-mapped. Blender's
+Catmull-Clark is made once (``compare.blender_reference``) and its panel and
+the cage's are rendered once, shared by every scheme.
 """
 
 import math
@@ -56,13 +61,16 @@ from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 from mathutils import Vector
 
 from .. import schemes
+from ..pipeline import views
 from ..pipeline.colours import heat_ramp, positive
-from ..pipeline.picture import compose, picture_shape
+from ..pipeline.distances import on_faces
+from ..pipeline.picture import compose, picture_shape, scale_note
 from ..pipeline.png import write_png
 from ..pipeline.report_page import Report, fmt, write_json, write_pages
 from . import compat
 from .common import levels_property, scheme_label, use_creases_property
-from .compare import compare_with_catmull_clark, heat_material, write_distance
+from .compare import (blender_reference, compare_with_catmull_clark, heat_material,
+                      write_distance)
 from .mesh_io import mesh_to_polymesh
 
 __all__ = ["write_report", "Report", "picture_shape", "fmt", "ENGINES",
@@ -72,21 +80,23 @@ ENGINES = {"CYCLES": "CYCLES", "WORKBENCH": "BLENDER_WORKBENCH"}
 DISTANCE_ATTRIBUTE = "cc_distance"
 _GREY = (0.62, 0.62, 0.62, 1.0)
 _WIRE = (0.02, 0.02, 0.025, 1.0)
-_VIEW = (0.55, -1.0, 0.35)          # from the front right, a little above (Blender's -Y front)
+# The compare options Blender's side takes (the rest are the schemes' own).
+_REFERENCE_OPTIONS = ("boundary", "use_creases", "uv_smooth", "quality", "limit")
 
 
 # ================================================================== main entry
-def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES", size=320,
+def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="WORKBENCH", size=320,
                  samples=16, shared_scale=False, title=None, source="", progress=None,
                  **compare_options):
     """Compare ``scheme_names`` (default: every scheme) with Catmull-Clark on
     the PolyMesh ``cage`` and write the report into ``out_dir``.
 
-    ``engine``: "CYCLES" (CPU) or "WORKBENCH"; ``size``: pixels of one square
+    ``engine``: "WORKBENCH" or "CYCLES" (CPU); ``size``: pixels of one square
     panel; ``samples``: Cycles samples. ``shared_scale``: one distance scale
     (the largest maximum) for every picture instead of one per scheme.
     ``compare_options`` go to ``compare_with_catmull_clark`` (boundary,
-    use_creases, ...). ``progress(done, total)`` is called after each step.
+    use_creases, limit, ...); Blender's side is made once with them.
+    ``progress(done, total)`` is called after each step.
     A scheme that refuses the cage (``SubdivisionError``) is listed with its
     message instead of a picture; any other error removes the partial report
     and propagates.
@@ -119,11 +129,15 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES",
 
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=out_dir))
     try:
+        t0 = time.perf_counter()
+        reference = blender_reference(cage, levels, **{
+            k: v for k, v in compare_options.items() if k in _REFERENCE_OPTIONS})
+        report.times["reference"] = time.perf_counter() - t0
         for name in names:
             t0 = time.perf_counter()
             try:
                 report.comparisons[name] = compare_with_catmull_clark(
-                    cage, name, levels, **compare_options)
+                    cage, name, levels, reference=reference, **compare_options)
             except schemes.SubdivisionError as err:
                 report.errors[name] = str(err)
             report.times[name] = {"compare": time.perf_counter() - t0, "render": 0.0}
@@ -138,20 +152,28 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES",
 
         with _ReportScene(cage, engine, size, samples, staging) as stage:
             t0 = time.perf_counter()
-            reference = next(iter(report.comparisons.values())).reference
             cage_panel = stage.render_cage()
             step()
-            cc_panel = stage.render_catmull_clark(reference)
+            cc_panel = stage.render_catmull_clark(reference.mesh)
             step()
             report.times["shared_render"] = time.perf_counter() - t0
             for name, comparison in report.comparisons.items():
                 t0 = time.perf_counter()
-                heat_panel, ramp = stage.render_heat(comparison, maxima[name])
-                picture = compose(cage_panel, heat_panel, cc_panel, ramp, maxima[name],
-                                  size, name, levels, cage, comparison)
+                label = f"{name.replace('_', ' ')} L{levels}"
+                heat, kind, rings = stage.render_heat(comparison, maxima[name])
+                picture = compose(
+                    [cage_panel, *heat, cc_panel],
+                    ["CAGE", f"{label} FRONT", f"{label} {'AT MAX' if kind == 'max' else 'BACK'}",
+                     f"CATMULL-CLARK L{levels}"],
+                    [cage.n_faces, comparison.result.n_faces, comparison.result.n_faces,
+                     reference.mesh.n_faces],
+                    heat_ramp(maxima[name]), maxima[name], size,
+                    note=scale_note(maxima[name], comparison.distance["diagonal"]),
+                    rings=rings)
                 path = staging / f"compare_{name}.png"
                 write_png(path, picture)
                 report.pictures[name] = out_dir / path.name
+                report.views[name] = {"second": kind, "ringed": [k for k, _r, _c in rings]}
                 report.times[name]["render"] = time.perf_counter() - t0
                 step()
 
@@ -163,6 +185,7 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="CYCLES",
                     "shared_scale": bool(shared_scale), "source": str(source),
                     "schemes": names, "cage": {"vertices": cage.n_vertices,
                                                "faces": cage.n_faces},
+                    "reference": reference.settings,
                     "options": {k: v for k, v in compare_options.items()}}
         title = title or f"Subdivision schemes against Catmull-Clark, level {levels}"
         write_pages(staging, report, settings, title, maxima)
@@ -246,7 +269,7 @@ class _ReportScene:
             shading.show_cavity = False
             shading.show_shadows = False
             shading.show_object_outline = False
-            scene.display.render_aa = '8'
+            scene.display.render_aa = 'FXAA'
 
         world = self._keep(data.worlds, data.worlds.new(".Subdivision Report"))
         world.color = (0.3, 0.3, 0.3)
@@ -264,39 +287,24 @@ class _ReportScene:
         if self.heat != existed:                   # heat_material may reuse one: not ours
             self._keep(data.materials, self.heat)
 
-        # Camera: every corner of the cage's bounding box inside the frame
-        # (5% margin), seen from _VIEW; a square frame, so one tangent for both.
-        lo, hi = self.cage.positions.min(0), self.cage.positions.max(0)
-        centre = (lo + hi) / 2
-        radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
-        direction = np.asarray(_VIEW, float) / np.linalg.norm(_VIEW)
-        right = np.cross(-direction, (0.0, 0.0, 1.0))
-        right /= np.linalg.norm(right)
-        up = np.cross(right, -direction)
+        # One camera, moved for each view (pipeline/views.py frames the cage's
+        # faces' bounding box from a direction).
+        used = self.cage.positions[on_faces(self.cage)]
+        self.points = used if len(used) else np.zeros((1, 3))
+        radius = max(float(np.linalg.norm(np.ptp(self.points, axis=0))) / 2, 1e-6)
         camera_data = self._keep(data.cameras, data.cameras.new(".Subdivision Report"))
-        camera_data.lens, camera_data.sensor_width = 50.0, 36.0
+        camera_data.lens, camera_data.sensor_width = views.LENS_MM, views.SENSOR_MM
         camera_data.sensor_fit = 'AUTO'
-        tangent = camera_data.sensor_width / 2 / camera_data.lens
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                            for z in (lo[2], hi[2])]) - centre
-        sideways = np.maximum(np.abs(corners @ right), np.abs(corners @ up))
-        distance = float(np.max(corners @ direction + sideways / (0.95 * tangent)))
-        distance = max(distance, 1.5 * radius)
-        camera_data.clip_start = max(distance - 2 * radius, distance * 1e-3)
-        camera_data.clip_end = distance + 2 * radius
-        camera = self._object(".Subdivision Report Camera", camera_data)
-        camera.location = tuple(centre + distance * direction)
-        camera.rotation_mode = 'QUATERNION'
-        camera.rotation_quaternion = _look_at(-direction)
-        scene.camera = camera
+        self.camera = self._object(".Subdivision Report Camera", camera_data)
+        self.camera.rotation_mode = 'QUATERNION'
+        scene.camera = self.camera
 
         light_data = self._keep(data.lights, data.lights.new(".Subdivision Report", 'SUN'))
         light_data.energy = 1.8
         light_data.angle = math.radians(10)
-        light = self._object(".Subdivision Report Light", light_data)
-        light.rotation_mode = 'QUATERNION'
-        key = direction + np.array([-0.6, 0.0, 0.9])          # from the upper left of the camera
-        light.rotation_quaternion = _look_at(-key / np.linalg.norm(key))
+        self.light = self._object(".Subdivision Report Light", light_data)
+        self.light.rotation_mode = 'QUATERNION'
+        self._aim(views.FRONT)
 
         # The cage: flat grey with a dark wireframe (the modifier keeps the faces).
         self.cage_object = self._object(".Subdivision Report Cage",
@@ -352,19 +360,34 @@ class _ReportScene:
         self.scene.collection.objects.link(obj)
         return obj
 
-    # -- the three panels
+    def _aim(self, direction):
+        """Point the camera (and the light, from its upper left) at the cage from
+        ``direction``; returns the ``views.Camera``."""
+        view = views.frame(self.points, direction)
+        self.camera.location = tuple(view.location)
+        self.camera.rotation_quaternion = _look_at(view.forward)
+        self.camera.data.clip_start, self.camera.data.clip_end = view.clip_start, view.clip_end
+        key = -view.forward - 0.6 * view.right + 0.9 * view.up
+        self.light.rotation_quaternion = _look_at(-key / np.linalg.norm(key))
+        return view
+
+    # -- the panels
     def render_cage(self):
+        self._aim(views.FRONT)
         return self._render(self.cage_object, attribute=False)
 
     def render_catmull_clark(self, reference):
         mesh = self._mesh(".Subdivision Report Catmull-Clark", reference, True)
         mesh.materials.append(self.grey)
         self.reference_object = self._object(".Subdivision Report Catmull-Clark", mesh)
+        self._aim(views.FRONT)
         return self._render(self.reference_object, attribute=False)
 
     def render_heat(self, comparison, maximum):
-        """The scheme's result coloured by its distance to Catmull-Clark; also
-        returns the colour ramp (256 sRGB colours for 0..maximum)."""
+        """The scheme's result coloured by its distance to Catmull-Clark from
+        the front and from ``views.second_view``: ([two panels], "max" or
+        "back", [(panel, row, column)] rings where the largest distance shows,
+        panel 1 and 2 being the picture's)."""
         mesh = self._mesh(".Subdivision Report Result", comparison.result, True)
         write_distance(mesh, np.asarray(comparison.per_vertex_distance, float),
                        name=DISTANCE_ATTRIBUTE, maximum=positive(maximum))
@@ -376,14 +399,29 @@ class _ReportScene:
             self.result_object.data = mesh
             bpy.data.meshes.remove(old)
             self.created = [(c, b) for c, b in self.created if b is not old]
-        return self._render(self.result_object, attribute=True), heat_ramp(maximum)
+        result = comparison.result
+        worst = int(np.nanargmax(comparison.per_vertex_distance))
+        point = result.positions[worst]
+        positions, triangles, _ = schemes.metrics.triangulation(result)
+        normal = schemes.metrics.vertex_normals(result)[worst]
+        second, kind, seen = views.second_view(self.points, positions, triangles, point, normal)
+        panels, rings = [], []
+        for k, (direction, visible) in enumerate(zip((views.FRONT, second), seen), start=1):
+            view = self._aim(direction)
+            panels.append(self._render(self.result_object, attribute=True))
+            at = views.project(view, point, self.size)
+            if visible and at is not None:
+                rings.append((k, *at))
+        return panels, kind, rings
 
     def _render(self, visible, attribute):
         for collection, block in self.created:
             if isinstance(block, bpy.types.Object) and block.type == 'MESH':
                 block.hide_render = block is not visible
         if self.engine == "WORKBENCH":
-            self.scene.display.shading.color_type = 'VERTEX' if attribute else 'MATERIAL'
+            shading = self.scene.display.shading
+            shading.color_type = 'VERTEX' if attribute else 'MATERIAL'
+            shading.show_specular_highlight = not attribute     # heat colours as they are
         path = self.folder / ".panel.png"
         self.scene.render.filepath = str(path)
         result = bpy.ops.render.render(write_still=True, scene=self.scene.name)
@@ -432,12 +470,15 @@ class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
     levels: levels_property("Subdivision levels of every result", default=2,
                             max=MAX_REPORT_LEVELS)
     engine: EnumProperty(name="Engine", description="Render engine (on the CPU)",
-                         items=(("CYCLES", "Cycles", "Cycles on the CPU, 16 samples"),
-                                ("WORKBENCH", "Workbench", "Workbench, studio light")),
-                         default="CYCLES")
+                         items=(("WORKBENCH", "Workbench", "Workbench, studio light (fast)"),
+                                ("CYCLES", "Cycles", "Cycles on the CPU, 16 samples")),
+                         default="WORKBENCH")
     size: IntProperty(name="Panel Size", description="Width and height of each panel, pixels",
                       default=320, min=64, max=2048, subtype='PIXEL')
     use_creases: use_creases_property()
+    shared_scale: BoolProperty(name="Shared Scale", default=False,
+                               description="One distance scale (the largest) for every "
+                                           "scheme's picture, instead of one each")
 
     @classmethod
     def poll(cls, context):
@@ -459,6 +500,7 @@ class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
         layout.prop(self, "engine")
         layout.prop(self, "size")
         layout.prop(self, "use_creases")
+        layout.prop(self, "shared_scale")
         layout.label(text="Schemes")
         layout.column(align=True).prop(self, "schemes")
 
@@ -478,6 +520,7 @@ class OBJECT_OT_subdivision_schemes_write_report(bpy.types.Operator):
             report = write_report(cage, bpy.path.abspath(self.directory), scheme_names=chosen,
                                   levels=self.levels, engine=self.engine, size=self.size,
                                   source=obj.name, use_creases=self.use_creases,
+                                  shared_scale=self.shared_scale,
                                   progress=lambda done, _total: wm.progress_update(done))
         except (schemes.SubdivisionError, ValueError, OSError) as err:
             self.report({'ERROR'}, str(err))

@@ -1,7 +1,7 @@
 """The main job on the bundled sample: subdivide it with every scheme.
 
     make demo            # or: .venv/bin/python tools/demo.py [--levels 3] [--out out/demo]
-                         #     [--report-levels 2] [--engine CYCLES|WORKBENCH] [--no-report]
+                         #     [--report-levels 2] [--engine WORKBENCH|CYCLES] [--no-report]
 
 Reads samples/suzanne.obj, gives it a few creases, subdivides it with every
 scheme in schemes.SCHEMES at levels 1..N (and Catmull-Clark's limit surface),
@@ -105,7 +105,7 @@ def main(argv=None):
     parser.add_argument("--levels", type=int, default=3)
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
     parser.add_argument("--report-levels", type=int, default=2)
-    parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
+    parser.add_argument("--engine", choices=("WORKBENCH", "CYCLES"), default="WORKBENCH")
     parser.add_argument("--size", type=int, default=320, help="report: pixels per panel")
     parser.add_argument("--no-report", dest="report", action="store_false",
                         help="skip the visual report (and bpy)")

@@ -77,24 +77,29 @@ def test_nothing_left_in_blend_data(written):
     assert after == before
 
 
-def test_pictures_have_three_panels_and_are_not_blank(written, addon):
+def test_pictures_have_four_panels_and_are_not_blank(written, addon):
+    """Cage, the heat map from two views, Catmull-Clark; a face count under
+    every panel."""
     report, out, _before, _after = written
     height, width = addon["operators.report"].picture_shape(SIZE)
-    assert width == 3 * SIZE
+    assert width == 4 * SIZE
     top, _bottom = addon["pipeline.picture"].strip_heights(SIZE)
     for scheme in SCHEMES:
         pixels = read_png(out / f"compare_{scheme}.png")
         assert pixels.shape == (height, width, 4)
         rgb = pixels[top:top + SIZE, :, :3]
-        for panel in range(3):
+        for panel in range(4):
             part = rgb[:, panel * SIZE:(panel + 1) * SIZE]
             drawn = (part < 0.95).any(axis=2)          # white background elsewhere
             assert 0.05 < drawn.mean() < 0.95, (scheme, panel, drawn.mean())
+            legend = pixels[top + SIZE:, panel * SIZE:(panel + 1) * SIZE, :3]
+            assert (legend.max(axis=2) < 0.5).any(), (scheme, panel)    # its face count
         saturation = rgb.max(axis=2) - rgb.min(axis=2)
-        heat = saturation[:, SIZE:2 * SIZE] > 0.3
-        assert heat.mean() > 0.05, scheme                # the heat map is in colour
+        for panel in (1, 2):
+            heat = saturation[:, panel * SIZE:(panel + 1) * SIZE] > 0.3
+            assert heat.mean() > 0.05, (scheme, panel)   # the heat map is in colour
         assert (saturation[:, :SIZE] < 0.1).all()       # the cage panel is grey
-        assert (saturation[:, 2 * SIZE:] < 0.1).all()   # and so is Catmull-Clark's
+        assert (saturation[:, 3 * SIZE:] < 0.1).all()   # and so is Catmull-Clark's
 
 
 def _section(page, scheme):
@@ -132,8 +137,50 @@ def test_json_holds_every_comparison(written):
     payload = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert payload["comparisons"] == {s: c.as_dict() for s, c in report.comparisons.items()}
     assert payload["pictures"] == {s: f"compare_{s}.png" for s in SCHEMES}
+    assert set(payload["views"]) == set(SCHEMES)
+    assert payload["settings"]["reference"]["limit"] is False
     assert payload["settings"]["levels"] == 2 and payload["settings"]["size"] == SIZE
     assert set(payload["times"]) >= set(SCHEMES) | {"shared_render", "total"}
+
+
+def heat_of(rgb):
+    """The heat scale's 0..1 of each saturated pixel (by its hue: blue 0, green
+    1/3, yellow 2/3, red 1), NaN where grey (background, rings, text)."""
+    hi, lo = rgb.max(axis=-1), rgb.min(axis=-1)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    with np.errstate(all="ignore"):
+        hue = np.where(hi == r, 60 * (g - b) / (hi - lo) % 360,
+                       np.where(hi == g, 60 * (b - r) / (hi - lo) + 120,
+                                60 * (r - g) / (hi - lo) + 240))
+    t = np.where(hue <= 120, 1 - hue / 180, 1 / 3 - (hue - 120) / 360)
+    return np.where(hi - lo > 0.3, t, np.nan)
+
+
+def test_the_views_show_the_largest_distance(addon, tmp_path):
+    """The largest distance of Loop on a cube with its back-left-bottom corner
+    pulled out is hidden from the front: the front panel's warmest colour is
+    well below the scale's top, the second panel faces it, rings it and
+    shows the top of the scale there."""
+    bpy.ops.wm.read_homefile(use_factory_startup=True, use_empty=True)
+    positions = list(CUBE_POSITIONS)
+    positions[2] = (-1.8, 1.8, -1.8)
+    cage = addon["schemes"].PolyMesh.from_faces(positions, CUBE_FACES)
+    size = 96
+    report = addon["operators.report"].write_report(cage, tmp_path, scheme_names=["loop"],
+                                                    levels=2, size=size)
+    assert report.views["loop"] == {"second": "max", "ringed": [2]}
+    top, _bottom = addon["pipeline.picture"].strip_heights(size)
+    rgb = read_png(tmp_path / "compare_loop.png")[top:top + size, :, :3]
+    front, second = heat_of(rgb[:, size:2 * size]), heat_of(rgb[:, 2 * size:3 * size])
+    assert np.nanmax(front) < 0.85
+    assert np.nanmax(second) > 0.93
+    ring = (rgb[:, 2 * size:3 * size].max(axis=2) < 0.05)           # the ring's black
+    rows, cols = np.nonzero(ring)
+    centre = rows.mean(), cols.mean()
+    warm = np.argwhere(second > 0.93)
+    assert np.hypot(*(warm - centre).T).min() < size / 10            # inside the ring
+    page = (tmp_path / "index.html").read_text(encoding="utf-8")
+    assert "facing the largest distance, the largest distance ringed where it is in view" in page
 
 
 def test_an_error_leaves_no_partial_report(addon, tmp_path, monkeypatch):
@@ -209,13 +256,14 @@ def test_operator_writes_the_report(installed_extension, empty_scene, tmp_path):
     before = data_counts()
     result = bpy.ops.object.subdivision_schemes_write_report(
         directory=str(tmp_path), schemes={"catmull_clark", "doo_sabin"}, levels=1,
-        engine="WORKBENCH", size=32)
+        engine="WORKBENCH", size=32, shared_scale=True)
     assert result == {'FINISHED'}
     assert data_counts() == before
     assert bpy.context.active_object == obj and len(bpy.context.scene.objects) == 1
     payload = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
     assert set(payload["comparisons"]) == {"catmull_clark", "doo_sabin"}
     assert payload["settings"]["source"] == obj.name
+    assert payload["settings"]["shared_scale"] is True
     for scheme in ("catmull_clark", "doo_sabin"):
         assert (tmp_path / f"compare_{scheme}.png").is_file()
 
@@ -227,12 +275,21 @@ def test_cli_on_a_tiny_obj(tmp_path):
     out = tmp_path / "out"
     done = subprocess.run(
         [sys.executable, str(ROOT / "tools" / "report.py"), str(obj), "--schemes", "loop",
-         "catmull_clark", "--levels", "1", "--size", "32", "--samples", "2", "--out", str(out)],
+         "catmull_clark", "--levels", "1", "--size", "32", "--shared-scale", "--out", str(out)],
         capture_output=True, text=True, timeout=120, env=dict(os.environ), cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "index.html" in done.stdout
     payload = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert set(payload["comparisons"]) == {"loop", "catmull_clark"}
+    assert payload["settings"]["shared_scale"] is True
+    assert payload["settings"]["engine"] == "WORKBENCH"
+    rows = {line.split()[0]: line.split() for line in done.stdout.splitlines()
+            if line.startswith(("loop ", "catmull_clark "))}
+    loop = payload["comparisons"]["loop"]
+    # the area change as the page shows it (a percentage), Hausdorff also over the diagonal
+    assert f"{loop['area']['scheme_change']:+.2%}" in rows["loop"]
+    assert f"{loop['distance']['relative']['hausdorff']:.2%}" in rows["loop"]
+    assert float(rows["catmull_clark"][2]) < 1e-5          # like with like: Blender's own
     assert {p.name for p in out.iterdir()} == {
         "index.html", "report.md", "report.json", "compare_loop.png",
         "compare_catmull_clark.png"}

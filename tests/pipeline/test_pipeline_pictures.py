@@ -86,25 +86,36 @@ def test_heat_colours_run_blue_to_red():
 
 @pytest.mark.parametrize("size", [48, 320])
 def test_picture_layout(size):
+    """Four panels, a title over each, a face count under each, the colour bar
+    under the two heat panels, a ring where asked."""
     height, width = picture.picture_shape(size)
     top, bottom = picture.strip_heights(size)
-    assert (height, width) == (size + top + bottom, 3 * size)
-
-    class Mesh:
-        def __init__(self, faces):
-            self.n_faces = faces
-
-    class Comparison:
-        result, reference = Mesh(96), Mesh(24)
-
-    panels = [np.full((size, size, 3), v, np.float32) for v in (0.2, 0.5, 0.8)]
+    assert (height, width) == (size + top + bottom, 4 * size)
+    values = (0.2, 0.5, 0.6, 0.8)
+    panels = [np.full((size, size, 3), v, np.float32) for v in values]
     ramp = colours.heat_ramp(1.0)
-    out = picture.compose(*panels, ramp, 0.25, size, "loop", 1, Mesh(6), Comparison())
+    out = picture.compose(panels, ["CAGE", "LOOP L1 FRONT", "LOOP L1 BACK", "CATMULL-CLARK L1"],
+                          [6, 96, 96, 24], ramp, 0.25, size, note="DISTANCE",
+                          rings=[(2, size / 2, size / 2)])
     assert out.shape == (height, width, 3)
-    for k, value in enumerate((0.2, 0.5, 0.8)):
-        np.testing.assert_array_equal(out[top:top + size, k * size:(k + 1) * size],
-                                      np.float32(value))
+    for k, value in enumerate(values):
+        part = out[top:top + size, k * size:(k + 1) * size]
+        if k == 2:                                     # the ring: black and white pixels
+            assert (part == 0).any() and (part == 1).any()
+            assert (part[0, 0] == np.float32(value)).all()
+        else:
+            np.testing.assert_array_equal(part, np.float32(value))
+        assert (out[:top, k * size:(k + 1) * size] < 1).any()        # a title over each
+        assert (out[top + size:, k * size:(k + 1) * size] < 1).any()  # a count under each
     legend = out[top + size:]
-    bar = legend[legend.shape[0] // 3, size + size // 10 + 1:2 * size - size // 10 - 1]
+    s = picture.font_scale(size)
+    bar = legend[9 * s, size + size // 10 + 1:3 * size - size // 10 - 1]
     assert bar[0, 2] > 0.9 and bar[-1, 0] > 0.9           # blue on the left, red on the right
-    assert (out[:top] < 1).any()                          # titles drawn
+    for k in (0, 3):                                      # no bar under cage and Catmull-Clark
+        part = legend[:, k * size:(k + 1) * size]
+        assert (part.max(axis=2) - part.min(axis=2) < 0.1).all()
+
+
+def test_scale_note():
+    assert picture.scale_note(0.0169, 3.78) == "DISTANCE (TOP = 0.45% OF DIAGONAL)"
+    assert picture.scale_note(0.1, 0.0) == "DISTANCE"

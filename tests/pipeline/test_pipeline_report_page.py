@@ -110,7 +110,8 @@ def test_html_summary_and_figure_tables(tmp_path):
     loop = r.comparisons["loop"]
     assert rows[1][:3] == ["Loop", fmt(loop.counts["scheme"][0]), fmt(loop.counts["scheme"][1])]
     assert rows[1][8] == fmt(loop.distance["hausdorff"])
-    assert rows[1][9] == fmt(loop.area["scheme_change"], True)
+    assert rows[0][9] == "Hausdorff / diagonal" and rows[1][9] == "5.774%"     # 0.2 / 2 sqrt 3
+    assert rows[1][10] == fmt(loop.area["scheme_change"], True)
     assert rows[3][:2] == ["Kobbelt", "refused: face 0 has 3 corners & <more>"]
     counts = cells(page, "Counts")
     assert counts[1] == ["vertices", "8", fmt(loop.counts["scheme"][0]),
@@ -132,3 +133,37 @@ def test_markdown_and_files(tmp_path):
     assert data["pictures"] == {"loop": "compare_loop.png", "butterfly": "compare_butterfly.png"}
     assert data["comparisons"]["loop"] == r.comparisons["loop"].as_dict()
     assert data["errors"] == r.errors and data["settings"] == SETTINGS
+
+
+def test_pages_say_what_the_reference_is_and_use_words(tmp_path):
+    r = report(tmp_path)
+    loop = r.comparisons["loop"]
+    for settings, words in ((SETTINGS, "with Use Limit Surface off, as the schemes' limit=False"),
+                            ({**SETTINGS, "reference": {"limit": True, "quality": 3}},
+                             "with Use Limit Surface on (quality 3)")):
+        page = html_page(r, settings, "T", {n: 0.1 for n in r.comparisons})
+        md = markdown_page(r, settings, "T", {n: 0.1 for n in r.comparisons})
+        for text in (html.unescape(page), md):
+            assert "Reference: Blender's own Subdivision Surface modifier (Catmull-Clark) at " \
+                   "level 1, " + words in text
+            assert "Distances are measured at vertices" in text
+            assert "Vertices on no face are left out" in text
+            assert "dihedral_deg" not in text and "angle_defect_sum" not in text
+            assert "gaussian_curvature" not in text
+            assert "Heat scale: blue 0 to red 0.1 (scene units; 2.89% of the diagonal)." in text
+            assert f"Measured at {loop.counts['scheme'][0]:,} vertices of the result" in text
+    page = html_page(r, SETTINGS, "T", {n: 0.1 for n in r.comparisons})
+    smooth = cells(page.split('<section id="loop">')[1], "Smoothness")
+    assert smooth[0] == ["", "Loop", "Catmull-Clark"]
+    rows = {row[0]: row[1:] for row in smooth[1:]}
+    curvature = loop.smoothness["scheme"]["gaussian_curvature"]
+    assert rows["|Gaussian curvature|, 99th percentile"][0] == fmt(curvature["p99"])
+    assert rows["|Gaussian curvature|, largest (one tiny vertex can set it)"][0] == \
+        fmt(curvature["max"])
+    assert rows["dihedral angle, largest (degrees)"][1] == \
+        fmt(loop.smoothness["catmull_clark"]["dihedral_deg"]["max"])
+    distance = cells(page.split('<section id="loop">')[1],
+                     "Distance to the Catmull-Clark result (at vertices)")
+    assert distance[2][0] == "of the bounding-box diagonal" and distance[2][4] == "5.774%"
+    shared = html_page(r, {**SETTINGS, "shared_scale": True}, "T", {n: 0.1 for n in r.comparisons})
+    assert "Heat scale (one scale for every scheme): blue 0 to red 0.1" in html.unescape(shared)
