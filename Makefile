@@ -27,7 +27,8 @@ endif
 help:
 	@echo "venv                 create $(VENV) (Python 3.11, bpy 5.0.1, pymeshlab, pytest)"
 	@echo "test                 run the test suite in $(VENV)"
-	@echo "build                build and validate dist/subdivision_schemes-<version>.zip"
+	@echo "build                build and validate dist/subdivision_schemes-<version>.zip and write"
+	@echo "                     the repository index (dist/index.json, index.html) to serve dist/"
 	@echo "demo                 run tools/demo.py: OBJs of every scheme and the visual report (out/demo/)"
 	@echo "test-blender-compat  run the suite on bpy 4.2 LTS (numpy 1.26) and bpy 5.3 (numpy 2, Python 3.13)"
 	@echo "clean                remove build output and caches (distclean: also the venvs)"

@@ -1,23 +1,31 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Build and validate the extension zip with the validator inside the bpy wheel.
+"""Build and validate the extension zip with the validator inside the bpy
+wheel, and write the repository index that makes the folder an extension
+repository.
 
-    python tools/build_extension.py [--output-dir DIR]
+    python tools/build_extension.py [--output-dir DIR] [--no-index]
 
 Builds ``dist/subdivision_schemes-<version>.zip`` from the repository root,
 exactly as ``blender --command extension build`` would (same code, same list
 of valid tags), validates the zip, checks that no development folders were
-packed, and prints the zip path. Exits non-zero on any failure.
+packed, then runs ``blender --command extension server-generate --html`` on
+the folder: ``index.json`` (what Blender's *Add Remote Repository* syncs
+from) and ``index.html`` (a page listing it). Serve the folder as static
+files (or use its ``file://`` path) and add ``<url>/index.json`` as a remote
+repository. Prints the zip and index paths; exits non-zero on any failure.
 
 Importable: ``build_extension(output_dir)`` returns the zip path and raises
-``BuildError``; ``run_extension_cli(argv)`` returns the CLI's exit code.
-Needs the ``bpy`` module (the validator's package imports it); no Blender
-binary.
+``BuildError``; ``write_index(output_dir)`` the index's; ``run_extension_cli(argv)``
+returns the CLI's exit code. Needs the ``bpy`` module (the validator's
+package imports it); no Blender binary.
 """
 
 import argparse
 import atexit
 import glob
+import hashlib
+import json
 import os
 import shutil
 import signal
@@ -115,11 +123,18 @@ def check_zip_contents(zip_path: Path) -> list:
     return names
 
 
-def build_extension(output_dir: Path = DIST, root: Path = ROOT) -> Path:
-    """Build, validate and check the zip; return its path."""
+def build_extension(output_dir: Path = DIST, root: Path = ROOT, index: bool = True) -> Path:
+    """Build, validate and check the zip (and, with ``index``, write the
+    repository index beside it); return the zip's path."""
     output_dir = Path(output_dir).resolve()
     output_dir.mkdir(parents=True, exist_ok=True)
     zip_path = output_dir / zip_name(root)
+    others = sorted(p.name for p in output_dir.glob(f"{manifest(root)['id']}-*.zip")
+                    if p != zip_path)
+    if index and others:
+        raise BuildError(f"{output_dir} holds other versions ({', '.join(others)}); a repository "
+                         f"lists one version per extension: remove them (make clean) or "
+                         f"build into another --output-dir")
     if zip_path.exists():
         zip_path.unlink()
     rc = run_extension_cli(["build", "--source-dir", str(root), "--output-dir", str(output_dir)])
@@ -129,19 +144,42 @@ def build_extension(output_dir: Path = DIST, root: Path = ROOT) -> Path:
     if rc != 0:
         raise BuildError(f"extension validate failed for {zip_path} (exit code {rc})")
     check_zip_contents(zip_path)
+    if index:
+        write_index(output_dir, zip_path)
     return zip_path
+
+
+def write_index(output_dir: Path, zip_path: Path) -> Path:
+    """``server-generate --html`` on ``output_dir``; checks that ``index.json``
+    lists ``zip_path`` (by name, size and SHA-256) and returns its path."""
+    output_dir = Path(output_dir).resolve()
+    rc = run_extension_cli(["server-generate", "--repo-dir", str(output_dir), "--html"])
+    index = output_dir / "index.json"
+    if rc != 0 or not index.is_file():
+        raise BuildError(f"server-generate failed for {output_dir} (exit code {rc})")
+    listed = json.loads(index.read_text(encoding="utf-8")).get("data", [])
+    digest = "sha256:" + hashlib.sha256(zip_path.read_bytes()).hexdigest()
+    ours = [entry for entry in listed if entry.get("archive_url") == f"./{zip_path.name}"]
+    if len(ours) != 1 or ours[0].get("archive_hash") != digest \
+            or ours[0].get("archive_size") != zip_path.stat().st_size:
+        raise BuildError(f"{index} does not list {zip_path.name} as built")
+    return index
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output-dir", type=Path, default=DIST)
+    parser.add_argument("--no-index", dest="index", action="store_false",
+                        help="only the zip, no repository index")
     args = parser.parse_args(argv)
     try:
-        zip_path = build_extension(args.output_dir)
+        zip_path = build_extension(args.output_dir, index=args.index)
     except BuildError as ex:
         print(f"error: {ex}", file=sys.stderr)
         return 1
     print(zip_path)
+    if args.index:
+        print(zip_path.parent / "index.json")
     return 0
 
 

@@ -1,11 +1,19 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The extension as Blender sees it: build, validate, install, enable, run.
+"""The extension as Blender sees it: build, validate, the permissions it
+declares, the repository index, install (from the zip, and from the index as
+a remote repository), enable, run.
 
 Everything here goes through the bpy module (no Blender binary) and the
 isolated user folder that tests/conftest.py sets up.
 """
 
+import ast
+import hashlib
+import json
+import os
+import subprocess
 import sys
+import textwrap
 import tomllib
 import zipfile
 
@@ -67,6 +75,111 @@ def test_validator_rejects_unknown_tag(build_tool, tmp_path, capsys):
     assert build_tool.run_extension_cli(["validate", str(bad)]) != 0
     out = capsys.readouterr()
     assert "Subdivision" in out.out + out.err
+
+
+# ------------------------------------------------------------ permissions
+NETWORK_MODULES = {"socket", "ssl", "urllib", "http", "ftplib", "smtplib", "requests",
+                   "asyncio", "xmlrpc", "webbrowser"}
+
+
+def shipped_sources(extension_zip):
+    with zipfile.ZipFile(extension_zip) as zf:
+        return {n: zf.read(n).decode("utf-8") for n in zf.namelist() if n.endswith(".py")}
+
+
+def test_manifest_declares_what_the_addon_uses_and_nothing_more(build_tool, extension_zip):
+    """Blender's extension platform asks an add-on that touches the file system
+    to say so: the report operator writes its pages and pictures into a
+    folder. Nothing in the zip uses the network or the clipboard."""
+    permissions = build_tool.manifest()["permissions"]
+    assert set(permissions) == {"files"}
+    assert 0 < len(permissions["files"]) <= 64 and permissions["files"][-1].isalnum()
+    sources = shipped_sources(extension_zip)
+    imported = set()
+    for name, text in sources.items():
+        for node in ast.walk(ast.parse(text, name)):
+            if isinstance(node, ast.Import):
+                imported |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                imported.add(node.module.split(".")[0])
+        assert "clipboard" not in text, name
+    assert not imported & NETWORK_MODULES
+    report = sources["operators/report.py"]                  # what needs "files"
+    assert "OBJECT_OT_subdivision_schemes_write_report" in report and "write_png" in report
+
+
+# ----------------------------------------------------- extension repository
+def test_the_repository_index_lists_the_built_zip(build_tool, extension_zip):
+    index = json.loads((extension_zip.parent / "index.json").read_text(encoding="utf-8"))
+    manifest = build_tool.manifest()
+    (entry,) = index["data"]
+    assert (entry["id"], entry["version"]) == (manifest["id"], manifest["version"])
+    assert entry["archive_url"] == f"./{extension_zip.name}"
+    assert entry["archive_size"] == extension_zip.stat().st_size
+    assert entry["archive_hash"] == "sha256:" + hashlib.sha256(extension_zip.read_bytes()
+                                                               ).hexdigest()
+    assert entry["permissions"] == manifest["permissions"]
+    assert (extension_zip.parent / "index.html").is_file()
+
+
+def test_a_folder_with_another_version_is_refused(build_tool, tmp_path):
+    (tmp_path / "subdivision_schemes-0.0.1.zip").write_bytes(b"old")
+    with pytest.raises(build_tool.BuildError, match="holds other versions"):
+        build_tool.build_extension(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["subdivision_schemes-0.0.1.zip"]
+
+
+# A fresh Blender (own user folder) adds the built folder, served over HTTP on
+# localhost, as a remote repository the way Edit > Preferences > Get
+# Extensions > Add Remote Repository does, syncs it, installs and enables
+# the extension from it, and runs its operator.
+REMOTE_CHILD = textwrap.dedent('''
+    import functools, http.server, json, os, sys, tempfile, threading
+    os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="remote_repo_user_")
+    import bpy, addon_utils
+
+    folder = sys.argv[1]
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=folder)
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{server.server_port}/index.json"
+    prefs = bpy.context.preferences
+    prefs.system.use_online_access = True        # what the user allows when asked
+    out = {"add": sorted(bpy.ops.preferences.extension_repo_add(
+        name="Studio", remote_url=url, type='REMOTE', use_sync_on_startup=False))}
+    repos = prefs.extensions.repos
+    index = next(i for i, r in enumerate(repos) if r.remote_url == url)
+    out["sync"] = sorted(bpy.ops.extensions.repo_sync(repo_index=index))
+    out["install"] = sorted(bpy.ops.extensions.package_install(
+        repo_index=index, pkg_id="subdivision_schemes", enable_on_install=True))
+    repo = repos[index]
+    module = f"bl_ext.{repo.module}.subdivision_schemes"
+    out["enabled"] = addon_utils.check(module)[1]
+    out["file"] = sys.modules[module].__file__
+    out["directory"] = repo.directory
+    bpy.ops.wm.read_homefile(use_factory_startup=True, use_empty=True)
+    bpy.ops.mesh.primitive_cube_add()
+    out["run"] = sorted(bpy.ops.object.subdivision_schemes_subdivide(scheme="loop", levels=1))
+    out["faces"] = len(bpy.context.active_object.data.polygons)
+    server.shutdown()
+    print("RESULT " + json.dumps(out))
+    sys.stdout.flush()
+    os._exit(0)
+''')
+
+
+def test_installs_from_the_index_as_a_remote_repository(extension_zip, tmp_path):
+    child = tmp_path / "remote_child.py"
+    child.write_text(REMOTE_CHILD)
+    done = subprocess.run([sys.executable, str(child), str(extension_zip.parent)],
+                          capture_output=True, text=True, timeout=180, env=dict(os.environ))
+    lines = [line for line in done.stdout.splitlines() if line.startswith("RESULT ")]
+    assert done.returncode == 0 and lines, done.stdout[-2000:] + done.stderr[-2000:]
+    out = json.loads(lines[-1][len("RESULT "):])
+    assert out["add"] == out["sync"] == out["install"] == out["run"] == ["FINISHED"]
+    assert out["enabled"] is True
+    assert out["file"].startswith(out["directory"])
+    assert out["faces"] == 48                                 # a cube's 12 triangles x 4
 
 
 # ------------------------------------------------------- install and enable
