@@ -35,51 +35,39 @@ staging folder is removed, so no partial report is left. Files of an earlier
 report with the same names are replaced; other files in ``out_dir`` are left
 alone.
 
-Rendering happens in a scene built for the report (``bpy.data.scenes.new``),
-never the user's: its objects, meshes, materials, camera, light, world and
-the images read back are removed afterwards, also on errors, and so is the
-"Render Result" image unless it existed before. Engines: Workbench (default:
-studio light, FXAA, no specular highlight on the heat colours; about 0.2 s per
-320x320 panel on 2 cores after a first, slower one) or Cycles on the CPU (16
-samples, no denoising, fixed seed: about 0.6 s per panel), both with the
-Standard view transform so the heat colours are not tone-mapped. Blender's
-Catmull-Clark is made once (``compare.blender_reference``) and its panel and
-the cage's are rendered once, shared by every scheme.
+Rendering happens in a scene built for the report (``bpy.data.scenes.new``,
+``report_render.py``), never the user's: its objects, meshes, materials,
+camera, light, world and the images read back are removed afterwards, also on
+errors. Engines: Workbench (default) or Cycles on the CPU (16 samples);
+README "Comparing" has the measured times. Blender's Catmull-Clark is made
+once (``compare.blender_reference``) and its panel and the cage's are rendered
+once, shared by every scheme; the comparisons run in a thread while the
+main thread renders.
 """
 
-import math
 import os
 import shutil
 import tempfile
+import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
-from mathutils import Vector
 
 from .. import schemes
-from ..pipeline import views
-from ..pipeline.colours import heat_ramp, positive
-from ..pipeline.distances import on_faces
+from ..pipeline.colours import heat_ramp
 from ..pipeline.picture import compose, picture_shape, scale_note
 from ..pipeline.png import write_png
 from ..pipeline.report_page import Report, fmt, write_json, write_pages
-from . import compat
 from .common import levels_property, scheme_label, use_creases_property
-from .compare import (blender_reference, compare_with_catmull_clark, heat_material,
-                      write_distance)
+from .compare import blender_reference, compare_with_catmull_clark
 from .mesh_io import mesh_to_polymesh
+from .report_render import ENGINES, ReportScene
 
 __all__ = ["write_report", "Report", "picture_shape", "fmt", "ENGINES",
            "OBJECT_OT_subdivision_schemes_write_report"]
 
-ENGINES = {"CYCLES": "CYCLES", "WORKBENCH": "BLENDER_WORKBENCH"}
-DISTANCE_ATTRIBUTE = "cc_distance"
-_GREY = (0.62, 0.62, 0.62, 1.0)
-_WIRE = (0.02, 0.02, 0.025, 1.0)
 # The compare options Blender's side takes (the rest are the schemes' own).
 _REFERENCE_OPTIONS = ("boundary", "use_creases", "uv_smooth", "quality", "limit")
 
@@ -133,49 +121,38 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="WORKBENC
         reference = blender_reference(cage, levels, **{
             k: v for k, v in compare_options.items() if k in _REFERENCE_OPTIONS})
         report.times["reference"] = time.perf_counter() - t0
-        for name in names:
-            t0 = time.perf_counter()
-            try:
-                report.comparisons[name] = compare_with_catmull_clark(
-                    cage, name, levels, reference=reference, **compare_options)
-            except schemes.SubdivisionError as err:
-                report.errors[name] = str(err)
-            report.times[name] = {"compare": time.perf_counter() - t0, "render": 0.0}
-            step()
+        background = _Comparisons(cage, names, levels, reference, compare_options)
+        try:
+            with ReportScene(cage, engine, size, samples, staging) as stage:
+                t0 = time.perf_counter()
+                cage_panel = stage.render_cage()
+                step()
+                cc_panel = stage.render_catmull_clark(reference.mesh)
+                step()
+                report.times["shared_render"] = time.perf_counter() - t0
+                maxima = {}
+                for name in names:
+                    comparison, report.times[name] = background.result(name)
+                    step()
+                    if isinstance(comparison, schemes.SubdivisionError):
+                        report.errors[name] = str(comparison)
+                        continue
+                    report.comparisons[name] = comparison
+                    maxima[name] = (background.largest() if shared_scale
+                                    else float(comparison.distance["max"]))
+                    t0 = time.perf_counter()
+                    report.views[name] = _picture(stage, comparison, maxima[name], cage,
+                                                  reference, levels,
+                                                  staging / f"compare_{name}.png")
+                    report.pictures[name] = out_dir / f"compare_{name}.png"
+                    report.times[name]["render"] = time.perf_counter() - t0
+                    step()
+        finally:
+            background.close()
         if not report.comparisons:
             raise schemes.SubdivisionError(
                 "no scheme could subdivide this mesh: " + "; ".join(
                     f"{n}: {m}" for n, m in report.errors.items()))
-        maxima = {n: float(c.distance["max"]) for n, c in report.comparisons.items()}
-        if shared_scale:
-            maxima = dict.fromkeys(maxima, max(maxima.values()))
-
-        with _ReportScene(cage, engine, size, samples, staging) as stage:
-            t0 = time.perf_counter()
-            cage_panel = stage.render_cage()
-            step()
-            cc_panel = stage.render_catmull_clark(reference.mesh)
-            step()
-            report.times["shared_render"] = time.perf_counter() - t0
-            for name, comparison in report.comparisons.items():
-                t0 = time.perf_counter()
-                label = f"{name.replace('_', ' ')} L{levels}"
-                heat, kind, rings = stage.render_heat(comparison, maxima[name])
-                picture = compose(
-                    [cage_panel, *heat, cc_panel],
-                    ["CAGE", f"{label} FRONT", f"{label} {'AT MAX' if kind == 'max' else 'BACK'}",
-                     f"CATMULL-CLARK L{levels}"],
-                    [cage.n_faces, comparison.result.n_faces, comparison.result.n_faces,
-                     reference.mesh.n_faces],
-                    heat_ramp(maxima[name]), maxima[name], size,
-                    note=scale_note(maxima[name], comparison.distance["diagonal"]),
-                    rings=rings)
-                path = staging / f"compare_{name}.png"
-                write_png(path, picture)
-                report.pictures[name] = out_dir / path.name
-                report.views[name] = {"second": kind, "ringed": [k for k, _r, _c in rings]}
-                report.times[name]["render"] = time.perf_counter() - t0
-                step()
 
         t0 = time.perf_counter()
         for entry in report.times.values():
@@ -203,246 +180,73 @@ def write_report(cage, out_dir, *, scheme_names=None, levels=2, engine="WORKBENC
     return report
 
 
-# ================================================================== rendering
-class _ReportScene:
-    """A throw-away scene with a camera framing ``cage``, a light and three
-    objects (cage, scheme result, Catmull-Clark result), one visible per
-    render. Everything it creates is removed on exit."""
+def _picture(stage, comparison, maximum, cage, reference, levels, path):
+    """Render ``comparison``'s heat panels and write its picture to ``path``;
+    returns its views ({"second": "max" or "back", "ringed": [panels]})."""
+    label = f"{comparison.scheme.replace('_', ' ')} L{levels}"
+    heat, kind, rings = stage.render_heat(comparison, maximum)
+    picture = compose(
+        [stage.panels["cage"], *heat, stage.panels["catmull_clark"]],
+        ["CAGE", f"{label} FRONT", f"{label} {'AT MAX' if kind == 'max' else 'BACK'}",
+         f"CATMULL-CLARK L{levels}"],
+        [cage.n_faces, comparison.result.n_faces, comparison.result.n_faces,
+         reference.mesh.n_faces],
+        heat_ramp(maximum), maximum, stage.size,
+        note=scale_note(maximum, comparison.distance["diagonal"]), rings=rings)
+    write_png(path, picture)
+    return {"second": kind, "ringed": [k for k, _row, _col in rings]}
 
-    def __init__(self, cage, engine, size, samples, folder):
-        self.cage, self.engine, self.size, self.samples = cage, engine, size, samples
-        self.folder = Path(folder)
-        self.created = []          # (collection, datablock), removed in reverse order
-        self.had_render_result = any(i.type == 'RENDER_RESULT' for i in bpy.data.images)
 
-    # -- set-up and tear-down
-    def __enter__(self):
-        try:
-            self._build()
-        except BaseException:
-            self._remove()
-            raise
-        return self
+class _Comparisons:
+    """``compare_with_catmull_clark`` of every scheme against one reference,
+    in a thread, while the main thread renders (Blender releases the GIL while
+    it renders; the comparisons use NumPy and their own BVH trees, never
+    Blender's data). ``result(name)`` waits for one."""
 
-    def __exit__(self, *exc):
-        self._remove()
-        return False
+    def __init__(self, cage, names, levels, reference, options):
+        self.args = cage, levels, reference, options
+        self.names = list(names)
+        self.outcomes = {}
+        self.ready = {name: threading.Event() for name in self.names}
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="report comparisons",
+                                       daemon=True)
+        self.thread.start()
 
-    def _keep(self, collection, block):
-        self.created.append((collection, block))
-        return block
-
-    def _build(self):
-        data = bpy.data
-        scene = self.scene = self._keep(data.scenes, data.scenes.new(".Subdivision Report"))
-        render = scene.render
-        try:
-            render.engine = ENGINES[self.engine]
-        except TypeError:                                  # the Cycles add-on is disabled
-            raise ValueError(f"the {self.engine.title()} engine is not available here; "
-                             "choose Workbench") from None
-        render.resolution_x = render.resolution_y = self.size
-        render.resolution_percentage = 100
-        render.film_transparent = True
-        render.use_compositing = False
-        render.use_sequencer = False
-        settings = render.image_settings
-        settings.file_format = 'PNG'
-        settings.color_mode = 'RGBA'
-        settings.color_depth = '8'
-        scene.view_settings.view_transform = 'Standard'
-        scene.view_settings.look = 'None'
-        scene.view_settings.exposure = 0.0
-        scene.view_settings.gamma = 1.0
-        if self.engine == "CYCLES":
-            cycles = scene.cycles
-            cycles.device = 'CPU'
-            cycles.samples = self.samples
-            cycles.use_denoising = False
-            cycles.use_adaptive_sampling = False
-            cycles.seed = 0
-            cycles.max_bounces = 3
-            cycles.pixel_filter_type = 'BLACKMAN_HARRIS'
-        else:
-            shading = scene.display.shading
-            shading.light = 'STUDIO'
-            shading.show_cavity = False
-            shading.show_shadows = False
-            shading.show_object_outline = False
-            scene.display.render_aa = 'FXAA'
-
-        world = self._keep(data.worlds, data.worlds.new(".Subdivision Report"))
-        world.color = (0.3, 0.3, 0.3)
-        background = compat.node_tree(world).nodes.get("Background")
-        if background is not None:
-            background.inputs["Color"].default_value = (0.22, 0.22, 0.24, 1.0)
-            background.inputs["Strength"].default_value = 1.0
-        scene.world = world
-
-        self.grey = self._material(".Subdivision Report Grey", _GREY)
-        self.wire = self._material(".Subdivision Report Wire", _WIRE)
-        heat_name = ".Subdivision Report Heat"
-        existed = data.materials.get(heat_name)
-        self.heat = heat_material(name=heat_name, attribute=DISTANCE_ATTRIBUTE + "_color")
-        if self.heat != existed:                   # heat_material may reuse one: not ours
-            self._keep(data.materials, self.heat)
-
-        # One camera, moved for each view (pipeline/views.py frames the cage's
-        # faces' bounding box from a direction).
-        used = self.cage.positions[on_faces(self.cage)]
-        self.points = used if len(used) else np.zeros((1, 3))
-        radius = max(float(np.linalg.norm(np.ptp(self.points, axis=0))) / 2, 1e-6)
-        camera_data = self._keep(data.cameras, data.cameras.new(".Subdivision Report"))
-        camera_data.lens, camera_data.sensor_width = views.LENS_MM, views.SENSOR_MM
-        camera_data.sensor_fit = 'AUTO'
-        self.camera = self._object(".Subdivision Report Camera", camera_data)
-        self.camera.rotation_mode = 'QUATERNION'
-        scene.camera = self.camera
-
-        light_data = self._keep(data.lights, data.lights.new(".Subdivision Report", 'SUN'))
-        light_data.energy = 1.8
-        light_data.angle = math.radians(10)
-        self.light = self._object(".Subdivision Report Light", light_data)
-        self.light.rotation_mode = 'QUATERNION'
-        self._aim(views.FRONT)
-
-        # The cage: flat grey with a dark wireframe (the modifier keeps the faces).
-        self.cage_object = self._object(".Subdivision Report Cage",
-                                        self._mesh(".Subdivision Report Cage", self.cage, False))
-        self.cage_object.data.materials.append(self.grey)
-        self.cage_object.data.materials.append(self.wire)
-        wire = self.cage_object.modifiers.new("Wireframe", 'WIREFRAME')
-        wire.thickness = radius * 0.006
-        wire.use_replace = False
-        wire.use_even_offset = True
-        wire.material_offset = 1
-        self.reference_object = None
-        self.result_object = None
-
-    def _remove(self):
-        data = bpy.data
-        for collection, block in reversed(self.created):
+    def _run(self):
+        cage, levels, reference, options = self.args
+        for name in self.names:
+            if self.stopping.is_set():
+                return
+            t0 = time.perf_counter()
             try:
-                collection.remove(block)
-            except ReferenceError:           # already gone (e.g. removed with its user)
-                pass
-        self.created.clear()
-        if not self.had_render_result:
-            for image in [i for i in data.images if i.type == 'RENDER_RESULT']:
-                data.images.remove(image)
+                outcome = compare_with_catmull_clark(cage, name, levels, reference=reference,
+                                                     **options)
+            except BaseException as err:          # handed to the main thread
+                outcome = err
+            self.outcomes[name] = (outcome, {"compare": time.perf_counter() - t0,
+                                             "render": 0.0})
+            self.ready[name].set()
 
-    def _material(self, name, colour):
-        material = self._keep(bpy.data.materials, bpy.data.materials.new(name))
-        material.diffuse_color = colour                   # Workbench
-        principled = compat.node_tree(material).nodes.get("Principled BSDF")
-        if principled is not None:
-            principled.inputs["Base Color"].default_value = colour
-            principled.inputs["Roughness"].default_value = 0.6
-        return material
+    def result(self, name):
+        """(Comparison or the SubdivisionError it raised, times); any other
+        error is raised here."""
+        self.ready[name].wait()
+        outcome, times = self.outcomes[name]
+        if isinstance(outcome, BaseException) and not isinstance(outcome,
+                                                                 schemes.SubdivisionError):
+            raise outcome
+        return outcome, times
 
-    def _mesh(self, name, pm, smooth):
-        """A Blender mesh with only the positions and faces of ``pm``."""
-        mesh = self._keep(bpy.data.meshes, bpy.data.meshes.new(name))
-        mesh.vertices.add(pm.n_vertices)
-        mesh.loops.add(pm.n_corners)
-        mesh.polygons.add(pm.n_faces)
-        mesh.vertices.foreach_set("co", np.ascontiguousarray(pm.positions, np.float32).ravel())
-        mesh.loops.foreach_set("vertex_index", np.ascontiguousarray(pm.corner_verts, np.int32))
-        mesh.polygons.foreach_set("loop_start",
-                                  np.ascontiguousarray(pm.face_offsets[:-1], np.int32))
-        mesh.update(calc_edges=True)
-        mesh.polygons.foreach_set("use_smooth", np.full(pm.n_faces, smooth, bool))
-        mesh.update()
-        return mesh
+    def largest(self):
+        """The largest distance maximum of all schemes (waits for all)."""
+        found = [self.result(n)[0] for n in self.names]
+        return max(float(c.distance["max"]) for c in found
+                   if not isinstance(c, schemes.SubdivisionError))
 
-    def _object(self, name, data):
-        obj = self._keep(bpy.data.objects, bpy.data.objects.new(name, data))
-        self.scene.collection.objects.link(obj)
-        return obj
-
-    def _aim(self, direction):
-        """Point the camera (and the light, from its upper left) at the cage from
-        ``direction``; returns the ``views.Camera``."""
-        view = views.frame(self.points, direction)
-        self.camera.location = tuple(view.location)
-        self.camera.rotation_quaternion = _look_at(view.forward)
-        self.camera.data.clip_start, self.camera.data.clip_end = view.clip_start, view.clip_end
-        key = -view.forward - 0.6 * view.right + 0.9 * view.up
-        self.light.rotation_quaternion = _look_at(-key / np.linalg.norm(key))
-        return view
-
-    # -- the panels
-    def render_cage(self):
-        self._aim(views.FRONT)
-        return self._render(self.cage_object, attribute=False)
-
-    def render_catmull_clark(self, reference):
-        mesh = self._mesh(".Subdivision Report Catmull-Clark", reference, True)
-        mesh.materials.append(self.grey)
-        self.reference_object = self._object(".Subdivision Report Catmull-Clark", mesh)
-        self._aim(views.FRONT)
-        return self._render(self.reference_object, attribute=False)
-
-    def render_heat(self, comparison, maximum):
-        """The scheme's result coloured by its distance to Catmull-Clark from
-        the front and from ``views.second_view``: ([two panels], "max" or
-        "back", [(panel, row, column)] rings where the largest distance shows,
-        panel 1 and 2 being the picture's)."""
-        mesh = self._mesh(".Subdivision Report Result", comparison.result, True)
-        write_distance(mesh, np.asarray(comparison.per_vertex_distance, float),
-                       name=DISTANCE_ATTRIBUTE, maximum=positive(maximum))
-        mesh.materials.append(self.heat)
-        if self.result_object is None:
-            self.result_object = self._object(".Subdivision Report Result", mesh)
-        else:
-            old = self.result_object.data
-            self.result_object.data = mesh
-            bpy.data.meshes.remove(old)
-            self.created = [(c, b) for c, b in self.created if b is not old]
-        result = comparison.result
-        worst = int(np.nanargmax(comparison.per_vertex_distance))
-        point = result.positions[worst]
-        positions, triangles, _ = schemes.metrics.triangulation(result)
-        normal = schemes.metrics.vertex_normals(result)[worst]
-        second, kind, seen = views.second_view(self.points, positions, triangles, point, normal)
-        panels, rings = [], []
-        for k, (direction, visible) in enumerate(zip((views.FRONT, second), seen), start=1):
-            view = self._aim(direction)
-            panels.append(self._render(self.result_object, attribute=True))
-            at = views.project(view, point, self.size)
-            if visible and at is not None:
-                rings.append((k, *at))
-        return panels, kind, rings
-
-    def _render(self, visible, attribute):
-        for collection, block in self.created:
-            if isinstance(block, bpy.types.Object) and block.type == 'MESH':
-                block.hide_render = block is not visible
-        if self.engine == "WORKBENCH":
-            shading = self.scene.display.shading
-            shading.color_type = 'VERTEX' if attribute else 'MATERIAL'
-            shading.show_specular_highlight = not attribute     # heat colours as they are
-        path = self.folder / ".panel.png"
-        self.scene.render.filepath = str(path)
-        result = bpy.ops.render.render(write_still=True, scene=self.scene.name)
-        if result != {'FINISHED'} or not path.is_file():
-            raise RuntimeError(f"rendering the report panel failed: {result}")
-        image = bpy.data.images.load(str(path))
-        try:
-            width, height = image.size
-            pixels = np.empty(width * height * 4, np.float32)
-            image.pixels.foreach_get(pixels)
-        finally:
-            bpy.data.images.remove(image)
-            path.unlink()
-        rgba = pixels.reshape(height, width, 4)[::-1]          # Blender's rows are bottom-up
-        alpha = rgba[..., 3:]
-        return rgba[..., :3] * alpha + (1.0 - alpha)           # over white
-
-
-def _look_at(forward):
-    """Quaternion (w, x, y, z) turning a camera's -Z onto ``forward``, Z up."""
-    return tuple(Vector(tuple(float(c) for c in forward)).to_track_quat('-Z', 'Y'))
+    def close(self):
+        self.stopping.set()
+        self.thread.join()
 
 
 # ================================================================== operator
