@@ -126,9 +126,11 @@ def run_workers(tasks, job, args, jobs):
                 if worker.finished:
                     workers.remove(worker)
             time.sleep(POLL_S)
-    finally:
+    finally:                  # finished, or interrupted: no worker or plan file left
         for worker in workers:
             worker.kill()
+            if not worker.finished:
+                worker.cleanup()
 
 
 class Worker:
@@ -184,7 +186,7 @@ class Worker:
             summary = failed_summary(task, f"{task['source']}: {reason}")
             write_summary(task, summary, self.job)
             done.append(summary)
-        self._cleanup()
+        self.cleanup()
         self._start()                     # the rest, in a new worker
         return done
 
@@ -216,7 +218,8 @@ class Worker:
             self.process.kill()
             self.process.wait()
 
-    def _cleanup(self):
+    def cleanup(self):
+        """Remove this worker's plan and progress files."""
         self.plan.unlink(missing_ok=True)
         self.progress.unlink(missing_ok=True)
         self.log.close()
