@@ -345,14 +345,25 @@ class OBJECT_OT_subdivision_schemes_compare(bpy.types.Operator):
                 confirm_text="Compare")
         return self.execute(context)
 
+    def _carrier(self, obj):
+        """The live modifier ``self.modifier`` of ``obj``, or None."""
+        mod = obj.modifiers.get(self.modifier) if self.modifier else None
+        return mod if mod is not None and live_modifier.is_carrier(mod) else None
+
+    def _cage(self, obj):
+        """What the comparison subdivides: the geometry that reaches the live
+        modifier ``self.modifier`` (after the modifiers above it), else the
+        object's own mesh."""
+        mod = self._carrier(obj)
+        if mod is None:
+            return mesh_to_polymesh(obj.data)
+        return live_modifier.read_input(obj, mod, False)
+
     def _scheme_options(self, obj):
         """The options of the live modifier ``self.modifier`` when it runs this
         scheme; the scheme's defaults otherwise."""
-        if not self.modifier:
-            return {}
-        mod = obj.modifiers.get(self.modifier)
-        settings = (live_modifier.settings_of(mod)
-                    if mod is not None and live_modifier.is_carrier(mod) else None)
+        mod = self._carrier(obj)
+        settings = live_modifier.settings_of(mod) if mod is not None else None
         if settings is None or settings.scheme != self.scheme:
             return {}
         return settings.scheme_options()
@@ -360,7 +371,7 @@ class OBJECT_OT_subdivision_schemes_compare(bpy.types.Operator):
     def execute(self, context):
         cage_obj = context.active_object
         try:
-            cage = mesh_to_polymesh(cage_obj.data)
+            cage = self._cage(cage_obj)
             comparison = compare_with_catmull_clark(
                 cage, self.scheme, self.levels, boundary=self.boundary,
                 use_creases=self.use_creases, limit=self.use_limit_surface,

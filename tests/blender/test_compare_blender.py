@@ -370,3 +370,26 @@ def test_modifier_panel_button_runs_with_the_modifiers_settings(compare, install
     assert data["settings"]["boundary"] == "edge_and_corner"
     # the cage still carries its live modifier, unchanged
     assert live.settings_of(mod).scheme == "butterfly"
+
+
+def test_compare_from_a_live_modifier_sees_the_modifiers_above_it(compare, installed_extension):
+    """The panel's Compare under a Mirror subdivides what reaches the carrier
+    (the mirrored model), as the live modifier does, not the half cage."""
+    live = importlib.import_module(f"{installed_extension}.operators.live_modifier")
+    cage = monkey()
+    from mathutils import Matrix
+    cage.data.transform(Matrix.Translation((2.0, 0.0, 0.0)))   # off the mirror plane: two heads
+    cage.modifiers.new("Mirror", 'MIRROR')
+    mod = live.add_modifier(cage, "loop")
+    live.settings_of(mod).levels = 1
+    cage_faces = len(cage.data.polygons)
+    assert bpy.ops.object.subdivision_schemes_compare(scheme="loop", levels=1,
+                                                      modifier=mod.name) == {'FINISHED'}
+    data = json.loads(bpy.data.objects["Suzanne Loop L1"][compare.PROPERTY])
+    assert data["counts"]["cage"][1] == 2 * cage_faces
+    addon_schemes = importlib.import_module(f"{installed_extension}.schemes")
+    mirrored = addon_schemes.subdivide(live.read_input(cage, mod, False), "loop", 1)
+    assert data["counts"]["scheme"] == [mirrored.n_vertices, mirrored.n_faces]
+    assert bpy.ops.object.subdivision_schemes_compare(scheme="loop", levels=1) == {'FINISHED'}
+    plain = json.loads(bpy.data.objects["Suzanne Loop L1.001"][compare.PROPERTY])
+    assert plain["counts"]["cage"][1] == cage_faces
