@@ -7,6 +7,7 @@ fail on with its own exception.  Option checks (levels, budgets, booleans,
 modes) are one layer up, in ``rules/options.py``.
 """
 
+import math
 import numbers
 
 import numpy as np
@@ -23,6 +24,23 @@ def short(value, limit=60):
     except Exception:            # a hostile __repr__
         text = f"<{type(value).__name__}>"
     return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def count_text(count, separators=True, digits=21):
+    """An integer for a message: exact (with separators) up to ``digits``
+    digits, else '~1.00e+400' (``str`` of an int over 4,300 digits raises,
+    ``float`` of one past 1e308 overflows)."""
+    count = int(count)
+    if abs(count) < 10 ** digits:
+        return f"{count:,}" if separators else str(count)
+    exponent = math.log10(abs(count))
+    mantissa = 10 ** (exponent - math.floor(exponent))
+    return f"~{'-' if count < 0 else ''}{mantissa:.2f}e+{math.floor(exponent)}"
+
+
+def index_text(index):
+    """A vertex or face index for a message: exact up to 60 digits."""
+    return count_text(index, separators=False, digits=60)
 
 
 def whole_number(value, name, error=OptionError):
@@ -63,7 +81,7 @@ def index_array(values, name, error=OptionError):
         for value in flat:
             whole_number(value, name, error)
             if not INT64_MIN <= value <= INT64_MAX:
-                raise error(f"{name} has {value}, too large for an index")
+                raise error(f"{name} has {index_text(value)}, too large for an index")
         return flat.astype(np.int64).reshape(array.shape)
     raise error(f"{name} must be whole numbers, got {short(values)}")
 
@@ -122,6 +140,6 @@ def first_non_finite(array):
     return int(bad[0]) if len(bad) else None
 
 
-__all__ = ["whole_number", "index_array", "real_array", "finite_rows", "first_non_finite",
+__all__ = ["count_text", "index_text", "whole_number", "index_array", "real_array", "finite_rows", "first_non_finite",
            "huge_exponent", "check_finite_result", "short",
            "INT64_MIN", "INT64_MAX"]

@@ -17,7 +17,8 @@ subdivision needs (for example the step parity of sqrt(3) subdivision).
 
 import numpy as np
 
-from .checks import INT64_MAX, INT64_MIN, first_non_finite, index_array, real_array, short
+from .checks import (INT64_MAX, INT64_MIN, first_non_finite, index_array, real_array,
+                     index_text, short)
 from .errors import GeometryError, TopologyError
 
 INDEX = np.int64
@@ -336,7 +337,7 @@ def _flatten_faces(faces, n_vertices):
             raise TopologyError(f"face {face} has a non-integer vertex index {short(value)}")
         if not INT64_MIN <= value <= INT64_MAX:
             face = int(np.searchsorted(np.cumsum(sizes), i, side="right"))
-            raise TopologyError(f"face {face} uses vertex {value}, out of range for "
+            raise TopologyError(f"face {face} uses vertex {index_text(value)}, out of range for "
                                 f"{n_vertices} vertices")
     offsets = np.zeros(len(sizes) + 1, dtype=INDEX)
     np.cumsum(sizes, out=offsets[1:])

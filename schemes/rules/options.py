@@ -12,7 +12,7 @@ import numbers
 
 import numpy as np
 
-from ..core.checks import short
+from ..core.checks import count_text, short
 from ..core.errors import OptionError
 from ..core.mesh import PolyMesh
 
@@ -69,12 +69,6 @@ def check_levels(levels, name="levels"):
         raise OptionError(f"{name} must be at most {MAX_LEVELS}, got {count_text(levels)} "
                           f"(far over any face budget)")
     return int(levels)
-
-
-def count_text(count):
-    """A count for a message: exact with separators, or '~1.2e+41' when huge."""
-    count = int(count)
-    return f"{count:,}" if abs(count) < 10 ** 21 else f"~{float(count):.3g}"
 
 
 def check_bool(value, name):

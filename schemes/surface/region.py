@@ -164,7 +164,10 @@ def grow_rings(mesh, chosen, rings):
     corner_faces = mesh.corner_faces()
     keep = chosen.copy()
     for _ in range(rings):
-        keep = _faces_at(mesh, corner_faces, keep)
+        grown = _faces_at(mesh, corner_faces, keep)
+        if grown.sum() == keep.sum():     # every face reachable is kept: more rings add none
+            break
+        keep = grown
     while True:
         pinched = _bow_tie_vertices(mesh, corner_faces, keep)
         if not len(pinched):

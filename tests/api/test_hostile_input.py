@@ -436,3 +436,30 @@ def test_an_overflowing_curve_names_the_input():
     points = np.array([[4.4e307, 5.1e307, 1.38e308], [1.6e307, 1.0e308, 1.24e308]])
     refuses(schemes.GeometryError, "input's coordinates are too large",
             lambda: schemes.subdivide_curve(points, kernel=[0, 0, 0, 0, 1, 1]))
+
+
+# ------------------------------------------- integers past str()'s 4,300 digits
+HUGE = 10 ** 5000
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: schemes.subdivide(CUBE, "loop", HUGE), schemes.OptionError,
+     r"levels must be at most 64, got ~1\.00e\+5000"),
+    (lambda: schemes.PolyMesh.from_faces(CUBE.positions, [[0, 1, HUGE]]),
+     schemes.TopologyError, r"face 0 uses vertex ~1\.00e\+5000, out of range"),
+    (lambda: schemes.PolyMesh.from_faces(CUBE.positions, [[0, 1, 2]],
+                                         edge_creases={(0, HUGE): 1.0}),
+     schemes.GeometryError, r"edge_creases keys has ~1\.00e\+5000, too large"),
+    (lambda: schemes.split_region(CUBE, "loop", [HUGE]), schemes.OptionError,
+     r"faces has ~1\.00e\+5000"),
+    (lambda: schemes.limit_evaluate(CUBE, "catmull_clark", [HUGE], [0.5], [0.5]),
+     schemes.OptionError, r"face_ids has ~1\.00e\+5000")],
+    ids=["levels", "face index", "crease key", "region faces", "face_ids"])
+def test_integers_too_long_to_print_are_named_short(call, error, message):
+    refuses(error, message, call, limit=2.0)
+
+
+def test_more_rings_than_the_mesh_has_end_at_once():
+    with within(2.0):
+        region = schemes.split_region(CUBE, "loop", [0], rings=HUGE)
+    assert region.mesh.n_faces == schemes.split_region(CUBE, "loop", [0], rings=3).mesh.n_faces
