@@ -69,7 +69,7 @@ def _tension(tension):
     except (TypeError, ValueError, OverflowError):
         raise OptionError(f"the tension must be a number, got {short(tension)}") from None
     if not np.isfinite(w):
-        raise OptionError(f"the tension must be finite, got {tension!r}")
+        raise OptionError(f"the tension must be finite, got {short(tension)}")
     return w
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.checks import short
 from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
@@ -117,7 +118,7 @@ def starting_step(mesh, name):
     """The steps already made (0 unless the mesh is a result of this scheme)."""
     step = mesh.metadata.get(STEP_KEY, 0) if mesh.metadata.get("scheme") == name else 0
     if isinstance(step, bool) or not isinstance(step, (int, np.integer)) or step < 0:
-        raise OptionError(f"metadata[{STEP_KEY!r}] must be a whole number >= 0, got {step!r}")
+        raise OptionError(f"metadata[{STEP_KEY!r}] must be a whole number >= 0, got {short(step)}")
     return int(step)
 
 

@@ -17,6 +17,7 @@ Design notes: docs/sqrt3.md.
 
 import numpy as np
 
+from ..core.checks import short
 from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
@@ -53,7 +54,7 @@ class Sqrt3SplitScheme(TriangleScheme):
             else 0
         if isinstance(step, bool) or not isinstance(step, (int, np.integer)) or step < 0:
             raise OptionError(f"metadata[{STEP_KEY!r}] must be a whole number >= 0, "
-                              f"got {step!r}")
+                              f"got {short(step)}")
         if step % 2 == 1:
             sharp = topology.boundary_edges | (edge_s >= SHARP)
             if (sharp[topology.corner_edges].reshape(-1, 3).sum(axis=1) >= 2).any():

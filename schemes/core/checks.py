@@ -18,8 +18,11 @@ INT64_MIN, INT64_MAX = -2 ** 63, 2 ** 63 - 1
 
 
 def short(value, limit=60):
-    """``repr(value)`` cut to ``limit`` characters, for messages."""
+    """``repr(value)`` cut to ``limit`` characters, for messages; a NumPy
+    scalar as its Python value (NumPy 2 prints ``np.float64(0.5)``)."""
     try:
+        if isinstance(value, np.generic):
+            value = value.item()
         text = repr(value)
     except Exception:            # a hostile __repr__
         text = f"<{type(value).__name__}>"
@@ -72,7 +75,7 @@ def index_array(values, name, error=OptionError):
         bad = ~np.isfinite(array) | (array != np.round(array))
         bad |= (array < INT64_MIN) | (array >= 2.0 ** 63)
         if bad.any():
-            raise error(f"{name} must be whole numbers, got {array[bad].flat[0]!r}")
+            raise error(f"{name} must be whole numbers, got {short(array[bad].flat[0])}")
         return array.astype(np.int64)
     if kind == "f" or (kind == "O" and array.size == 0):
         return array.astype(np.int64)

@@ -46,11 +46,11 @@ def check_budget(value, name="max_faces"):
     if isinstance(value, numbers.Integral):
         count = int(value)
     elif not (np.isfinite(value) and float(value).is_integer()):
-        raise OptionError(f"{name} must be a whole number >= 1, got {value!r}")
+        raise OptionError(f"{name} must be a whole number >= 1, got {short(value)}")
     else:
         count = int(value)
     if count < 1:
-        raise OptionError(f"{name} must be a whole number >= 1, got {value!r}")
+        raise OptionError(f"{name} must be a whole number >= 1, got {short(value)}")
     return count
 
 

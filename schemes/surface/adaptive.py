@@ -516,7 +516,7 @@ def _log_level(ratio, base):
 
 def _check_level(level):
     if isinstance(level, bool) or not isinstance(level, (int, np.integer)):
-        raise OptionError(f"max_level must be a whole number, got {level!r}")
+        raise OptionError(f"max_level must be a whole number, got {short(level)}")
     if not 0 <= level <= MAX_LEVEL:
         raise OptionError(f"max_level must be in 0..{MAX_LEVEL}, got {level}")
     return int(level)
