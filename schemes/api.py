@@ -9,6 +9,7 @@ import numpy as np
 
 from .core.metrics import vertex_normals
 from .core.checks import check_finite_result
+from .catalog import get_scheme
 from .refiner.refiner import Refiner
 from .rules.options import DEFAULT_UV_SMOOTH, check_bool, check_mesh
 from .surface.evaluate import SCHEMES, LimitEvaluator
@@ -32,6 +33,8 @@ def subdivide(mesh, scheme, levels=1, *, boundary="edge_only", limit=False,
     """
     check_mesh(mesh, "subdivide")
     limit_normals = check_bool(limit_normals, "limit_normals")
+    if "evaluate_cage" in scheme_options:     # the Refiner's keyword, no scheme's option
+        get_scheme(scheme).check_options(scheme_options)      # names it
     refiner = Refiner(mesh, scheme, levels, boundary=boundary, limit=limit,
                       use_creases=use_creases, max_faces=max_faces, uv_smooth=uv_smooth,
                       evaluate_cage=True, **scheme_options)

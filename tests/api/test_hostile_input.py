@@ -463,3 +463,8 @@ def test_more_rings_than_the_mesh_has_end_at_once():
     with within(2.0):
         region = schemes.split_region(CUBE, "loop", [0], rings=HUGE)
     assert region.mesh.n_faces == schemes.split_region(CUBE, "loop", [0], rings=3).mesh.n_faces
+
+
+def test_the_refiners_own_keyword_is_no_option_of_subdivide():
+    refuses(schemes.OptionError, "loop has no option 'evaluate_cage'",
+            lambda: schemes.subdivide(CUBE, "loop", 1, evaluate_cage=False))
