@@ -60,6 +60,25 @@ def face_point_stencil(topology, row_offset=0):
     return (topology.corner_faces + row_offset, topology.corner_verts, weights)
 
 
+def _halved_edges(parent, n_extra):
+    """(2E + n_extra, 2) child edges, the first 2E filled: parent edge e = (a, b)
+    becomes 2e = (a, edge point) and 2e + 1 = (edge point, b); edge points are
+    numbered N + e (both splits)."""
+    n_edges = parent.n_edges
+    edges = np.empty((2 * n_edges + n_extra, 2), INDEX)
+    halves = edges[:2 * n_edges].reshape(n_edges, 4)
+    halves[:, 0] = parent.edges[:, 0]
+    np.add(np.arange(n_edges, dtype=INDEX), parent.n_vertices, out=halves[:, 1])
+    halves[:, 2] = halves[:, 1]
+    halves[:, 3] = parent.edges[:, 1]
+    return edges
+
+
+def _half_at(parent, edge, vertex):
+    """The half of parent ``edge`` (per corner) that touches ``vertex``."""
+    return 2 * edge + (parent.edges[edge, 0] != vertex)
+
+
 def quad_split(parent):
     """Catmull-Clark's split: every m-gon becomes m quads.
 
@@ -84,19 +103,13 @@ def quad_split(parent):
     np.add(out_edge, n, out=corner_verts[:, 1])
     corner_verts[:, 2] = face_point
     np.add(in_edge, n, out=corner_verts[:, 3])
-    edge_start = parent.edges[:, 0]
     corner_edges = np.empty((n_corners, 4), INDEX)
-    np.add(2 * out_edge, edge_start[out_edge] != cv, out=corner_edges[:, 0])
+    corner_edges[:, 0] = _half_at(parent, out_edge, cv)
     np.add(corners, 2 * n_edges, out=corner_edges[:, 1])
     np.add(prv, 2 * n_edges, out=corner_edges[:, 2])
-    np.add(2 * in_edge, edge_start[in_edge] != cv, out=corner_edges[:, 3])
+    corner_edges[:, 3] = _half_at(parent, in_edge, cv)
 
-    edges = np.empty((2 * n_edges + n_corners, 2), INDEX)
-    halves = edges[:2 * n_edges].reshape(n_edges, 4)
-    halves[:, 0] = edge_start
-    np.add(np.arange(n_edges, dtype=INDEX), n, out=halves[:, 1])
-    halves[:, 2] = halves[:, 1]
-    halves[:, 3] = parent.edges[:, 1]
+    edges = _halved_edges(parent, n_corners)
     edges[2 * n_edges:, 0] = corner_verts[:, 1]
     edges[2 * n_edges:, 1] = face_point
 
@@ -161,7 +174,6 @@ def triangle_split(parent):
     prv, nxt = parent.prev_corners(), parent.next_corners()
     cv, ce = parent.corner_verts, parent.corner_edges
     out_edge, in_edge = ce, ce[prv]
-    edge_start = parent.edges[:, 0]
     # child face 4f + i (i < 3) is corner triangle i, 4f + 3 the middle one:
     # written slot by slot into (F, 4, 3) tables
     corner_verts = np.empty((n_faces, 4, 3), INDEX)
@@ -170,19 +182,14 @@ def triangle_split(parent):
     tris[..., 0] = cv.reshape(n_faces, 3)
     np.add(out_edge.reshape(n_faces, 3), n, out=tris[..., 1])
     np.add(in_edge.reshape(n_faces, 3), n, out=tris[..., 2])
-    tri_edges[..., 0] = (2 * out_edge + (edge_start[out_edge] != cv)).reshape(n_faces, 3)
+    tri_edges[..., 0] = _half_at(parent, out_edge, cv).reshape(n_faces, 3)
     tri_edges[..., 1] = (2 * n_edges + corners).reshape(n_faces, 3)
-    tri_edges[..., 2] = (2 * in_edge + (edge_start[in_edge] != cv)).reshape(n_faces, 3)
+    tri_edges[..., 2] = _half_at(parent, in_edge, cv).reshape(n_faces, 3)
     corner_verts[:, 3, :] = tris[..., 1]
     np.add(nxt.reshape(n_faces, 3), 2 * n_edges, out=corner_edges[:, 3, :])
     corner_verts, corner_edges = corner_verts.reshape(-1), corner_edges.reshape(-1)
 
-    edges = np.empty((2 * n_edges + n_corners, 2), INDEX)
-    halves = edges[:2 * n_edges].reshape(n_edges, 4)
-    halves[:, 0] = edge_start
-    np.add(np.arange(n_edges, dtype=INDEX), n, out=halves[:, 1])
-    halves[:, 2] = halves[:, 1]
-    halves[:, 3] = parent.edges[:, 1]
+    edges = _halved_edges(parent, n_corners)
     np.add(out_edge, n, out=edges[2 * n_edges:, 0])
     np.add(in_edge, n, out=edges[2 * n_edges:, 1])
     child = Topology(n + n_edges, 3 * np.arange(4 * n_faces + 1, dtype=INDEX),
