@@ -30,18 +30,12 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 import pymeshlab  # noqa: E402
 
 import schemes  # noqa: E402
-from timing import best_of  # noqa: E402
+from timing import best_of, pymeshlab_loader  # noqa: E402
 from meshes import torus_grid  # noqa: E402
 
 
 def pymeshlab_times(mesh, repeat):
-    vertices = mesh.positions
-    polygons = [np.asarray(f, dtype=np.uint32) for f in mesh.faces()]
-
-    def loaded():
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(vertices, polygons))
-        return ms
+    loaded = pymeshlab_loader(mesh)
 
     def run():
         ms = loaded()

@@ -29,7 +29,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 import pymeshlab  # noqa: E402
 
 import schemes  # noqa: E402
-from timing import best_of  # noqa: E402
+from timing import best_of, pymeshlab_loader  # noqa: E402
 from meshes import torus_grid  # noqa: E402
 from schemes.refinement.triangulate import triangulate  # noqa: E402
 
@@ -47,15 +47,7 @@ ALONE = {"sqrt3": 3, "sqrt3_interpolating": 3, "mid_edge": 2, "kobbelt": 3,
 
 def pymeshlab_ms(mesh, scheme, repeat):
     levels, run_filter = PEERS[scheme]
-    vertices = mesh.positions
-    polygons = [np.asarray(f, dtype=np.uint32) for f in mesh.faces()]
-    if mesh.face_sizes.max() == 3 == mesh.face_sizes.min():
-        polygons = np.array(polygons)
-
-    def loaded():
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(vertices, polygons))
-        return ms
+    loaded = pymeshlab_loader(mesh)
 
     def run():
         ms = loaded()
