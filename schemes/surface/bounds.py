@@ -335,6 +335,25 @@ def _compose(a, b, width, chunk_cells=4_000_000):
                    a.n_rows, width)
 
 
+def _rows_from(first, first_rows, second, second_rows, wanted):
+    """The rows ``wanted`` (vertex ids) of two row-sorted stencils whose rows are
+    the vertices ``first_rows`` and ``second_rows`` (disjoint), renumbered in the
+    order of ``wanted`` and still row-sorted: each row's entries as they were,
+    so the same to the bit as composing ``wanted`` at once."""
+    ids = np.concatenate([first_rows, second_rows])
+    order = np.argsort(ids, kind="stable")
+    source = order[np.searchsorted(ids, wanted, sorter=order)]     # row in [first; second]
+    rows = np.concatenate([first.rows, second.rows + first.n_rows])
+    starts = np.searchsorted(rows, np.arange(first.n_rows + second.n_rows + 1))
+    counts = (starts[1:] - starts[:-1])[source]
+    picks = np.repeat(starts[source] - np.cumsum(counts) + counts, counts) \
+        + np.arange(int(counts.sum()))
+    cols = np.concatenate([first.cols, second.cols])[picks]
+    weights = np.concatenate([first.weights, second.weights])[picks]
+    return Stencil(np.repeat(np.arange(len(wanted), dtype=INDEX), counts), cols, weights,
+                   len(wanted), first.n_cols)
+
+
 def _faces_touching(topology, vertices):
     """Sorted faces with a corner at ``vertices`` (a mask, not a sort: same result)."""
     mask = np.zeros(topology.n_vertices, bool)
@@ -425,7 +444,8 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
             break
         sampled_rows += len(near)
         values = np.zeros(topo.n_vertices)
-        values[near] = _abs_row_sums(_compose(_rows_of(step, table, near), to_base, width))
+        near_rows = _compose(_rows_of(step, table, near), to_base, width)
+        values[near] = _abs_row_sums(near_rows)
         if rows_out is not None:
             rows_out.append((level, _compose(table, to_base, width), region_vertices))
         best = max(best, float(values[region_vertices].max()))
@@ -434,7 +454,10 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
             region = region[_keep(topo, values, region, best, near)]
         if trim:
             level, kept, region = _trim(level, region, RING_MARGIN)
-            to_base = _compose(_rows_of(step, table, kept), to_base, width)
+            # the kept rows already composed for the samples are reused, not redone
+            extra = np.setdiff1d(kept, near, assume_unique=True)
+            extra_rows = _compose(_rows_of(step, table, extra), to_base, width)
+            to_base = _rows_from(near_rows, near, extra_rows, extra, kept)
         else:
             to_base = _compose(table, to_base, width)
         if _converged(history):

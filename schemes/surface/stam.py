@@ -20,8 +20,8 @@ import numpy as np
 from ..catalog import get_scheme
 from ..core.mesh import INDEX, PolyMesh
 from ..core.topology import Topology
-from .eigen import (NULL_SPACE_SIZE, clusters_of, eigen_span, inverse_iteration, null_space,
-                    projector)
+from .eigen import (NULL_SPACE_SIZE, clusters_of, eigenspaces, projector,
+                    rotational_eigenspaces)
 
 _EIGEN_CACHE = {}
 _CACHE_STATS = {"builds": 0, "hits": 0}
@@ -46,6 +46,7 @@ class QuadPatches:
     scheme = "catmull_clark"
     size = 4
     regular = 4
+    sector = 2          # ring points per face around corner 0 (edge, diagonal)
     children = 4
     # child i of a face (the quad at parent corner i, quad_split's child face
     # offsets[f] + i, whose corner 0 is the vertex point): p_child = M p + o
@@ -207,6 +208,7 @@ class TrianglePatches:
     scheme = "loop"
     size = 3
     regular = 6
+    sector = 1          # ring points per face around corner 0
     children = 4
     # children of triangle_split: 4f + i, i = 0, 1, 2 the corner triangles
     # (corner 0 = the vertex point), 3 the middle one
@@ -431,31 +433,15 @@ class Eigenstructure:
         picks = {b: s[rules.gather(ct, first(b), rules.regular)[0]]
                  for b in range(1, rules.children)}
         self.n, self.a = n, a
-        # above NULL_SPACE_SIZE control points: one eig(), not an SVD per eigenvalue
-        # (eigen.py; a 400-gon's centre took minutes)
+        # above NULL_SPACE_SIZE control points: by the ring's rotational symmetry,
+        # not an SVD per eigenvalue (eigen.py; a 400-gon's centre took minutes)
+        spaces = None
         if k > NULL_SPACE_SIZE:
-            lam, vectors_of = np.linalg.eig(a)
-        else:
-            lam, vectors_of = np.linalg.eigvals(a), None
-        order = np.argsort(-np.abs(lam), kind="stable")
-        lam = lam[order]
+            spaces = rotational_eigenspaces(a, n, 1, rules.sector)
+        lam, vectors = spaces if spaces is not None else eigenspaces(a)
         clusters = clusters_of(lam)
-        self.diagonal = np.abs(lam.imag).max() < 1e-10
-        vectors = []
-        if self.diagonal:
-            start, scale = 0, float(np.abs(a).max())
-            for mu, count in clusters:
-                null = None
-                if vectors_of is not None:
-                    residual = lambda u, mu=mu: a @ u - mu * u  # noqa: E731
-                    null = eigen_span(residual, vectors_of[:, order[start:start + count]].real,
-                                      scale)
-                    if null is None:     # eig()'s vectors of a multiple eigenvalue can be
-                        null = eigen_span(residual, inverse_iteration(a, mu, count), scale)
-                null = null_space(a - mu * np.eye(k)) if null is None else null
-                start += count
-                self.diagonal &= null.shape[1] == count
-                vectors.append(null)
+        self.diagonal = vectors is not None and all(b.shape[1] == c for _, c, b in vectors)
+        vectors = [b for _, _, b in vectors] if self.diagonal else []
         mu1 = clusters[1][0]
         if self.diagonal:
             vec = np.concatenate(vectors, axis=1)

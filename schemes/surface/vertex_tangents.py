@@ -222,15 +222,17 @@ def _spectral_groups(matrix):
     n = len(matrix)
     if n > NULL_SPACE_SIZE:            # as stam.Eigenstructure: one eig(), not an SVD each
         values, vectors = np.linalg.eig(matrix)
+        image = matrix @ vectors                     # S v, and S² v for the pairs' check
+        image2 = matrix @ image if (np.abs(values.imag) > CLUSTER_TOL).any() else None
     else:
         values, vectors = np.linalg.eigvals(matrix), None
-    remaining = list(np.argsort(-np.abs(values), kind="stable"))
+    remaining = np.argsort(-np.abs(values), kind="stable")
     bases, heads = [], []
-    while remaining:
+    while len(remaining):
         lead = values[remaining[0]]
-        members = [i for i in remaining if abs(values[i] - lead) <= CLUSTER_TOL
-                   or abs(values[i] - np.conj(lead)) <= CLUSTER_TOL]
-        remaining = [i for i in remaining if i not in members]
+        near = np.minimum(np.abs(values[remaining] - lead),
+                          np.abs(values[remaining] - np.conj(lead))) <= CLUSTER_TOL
+        members, remaining = remaining[near], remaining[~near]
         value = np.mean(values[members])
         pair = abs(lead.imag) > CLUSTER_TOL
         if pair:
@@ -242,14 +244,15 @@ def _spectral_groups(matrix):
         basis = None
         if vectors is not None:          # semisimple (checked), else the SVD below
             if pair:
-                lead_vector = vectors[:, members[:1]]
-                block = np.concatenate([lead_vector.real, lead_vector.imag], axis=1)
-                residual = lambda u, v=value: (matrix @ (matrix @ u)  # noqa: E731
-                                               - 2 * v.real * (matrix @ u) + abs(v) ** 2 * u)
+                lead_at = members[:1]
+                split = lambda x: np.concatenate([x.real, x.imag], axis=1)  # noqa: E731
+                block = split(vectors[:, lead_at])
+                residual = (split(image2[:, lead_at]) - 2 * value.real * split(image[:, lead_at])
+                            + abs(value) ** 2 * block)
             else:
                 block = vectors[:, members].real
-                residual = lambda u, v=value.real: matrix @ u - v * u  # noqa: E731
-            basis = eigen_span(residual, block, float(np.abs(matrix).max()))
+                residual = image[:, members].real - value.real * block
+            basis = eigen_span(block, residual, float(np.abs(matrix).max()))
         if basis is None:
             if pair:
                 factor = matrix @ matrix - 2 * value.real * matrix + abs(value) ** 2 * np.eye(n)

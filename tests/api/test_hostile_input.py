@@ -109,7 +109,7 @@ def test_limit_bounds_at_a_rough_tension_finishes():
     """Butterfly at tension 0.1 never converged (the sampled rows tripled per
     level: > 300 s); the sampling now stops at MAX_SAMPLED_ROWS, and the
     margin keeps L above the deepest value sampled (2.373 at level 6)."""
-    with within(300):
+    with within(60):
         lo, hi = schemes.limit_bounds(CUBE, "butterfly", tension=0.1)
     assert hi[0] > 2.373 and np.allclose(lo, -hi)
 
@@ -126,8 +126,9 @@ def test_sampling_stops_at_the_row_cap(monkeypatch):
 @pytest.mark.parametrize("scheme", ["catmull_clark", "loop"])
 def test_limit_evaluation_on_a_400_sided_face(scheme):
     """The eigen-analysis at the centre of a 400-gon (one SVD per eigenvalue):
-    63 s for Catmull-Clark, now one eig() (surface/eigen.py)."""
-    with within(60):
+    63 s for Catmull-Clark; now split by the ring's rotational symmetry
+    (surface/eigen.py), about a second."""
+    with within(20):
         normals = schemes.LimitEvaluator(ngon(400), scheme).vertex_normals(1, strict=False)
     finite = np.isfinite(normals).all(axis=1)
     assert finite.sum() > 0.9 * len(normals)
@@ -137,8 +138,8 @@ def test_limit_evaluation_on_a_400_sided_face(scheme):
 @pytest.mark.parametrize("scheme, n", [("catmull_clark", 47), ("catmull_clark", 60),
                                        ("loop", 96), ("loop", 110)])
 def test_large_valence_eigenspaces_agree_with_the_null_spaces(scheme, n, monkeypatch):
-    """Above NULL_SPACE_SIZE the eigenvectors come from eig(): the evaluated
-    surface agrees with the SVD null spaces to round-off."""
+    """Above NULL_SPACE_SIZE the eigenvectors come from the rotational split:
+    the evaluated surface agrees with the SVD null spaces to round-off."""
     from schemes.surface import stam
     rules = stam.RULES[scheme]
     q = np.random.default_rng(n).random((200, 2)) * [1, 1]
