@@ -14,7 +14,7 @@ import numpy as np
 from ..core.errors import OptionError, TopologyError
 from ..core.stencil import Stencil
 from ..refinement.level import Level
-from ..refinement.local_limit import exact_limit_stencil
+from ..refinement.local_limit import KnownLimit, LimitWalk
 from ..rules import sharpness as sh
 from ..rules.options import check_bool
 
@@ -73,9 +73,15 @@ class Scheme:
         return child, step, split.corner_stencil
 
     def limit(self, level, boundary, options):
-        """The limit stencil: the scheme's ``limit_masks`` where they are exact,
-        local refinement elsewhere (refinement/local_limit.py)."""
-        return exact_limit_stencil(level, self, boundary, options)
+        """The limit stencil on ``level``'s vertices (``limit_operator``'s)."""
+        return self.limit_operator(level, boundary, options).stencil()
+
+    def limit_operator(self, level, boundary, options):
+        """The limit as an operator: ``apply_columns`` carries values there (a
+        first evaluation), ``stencil()`` is its stencil (for re-evaluation).
+        Here the scheme's ``limit_masks`` where they are exact, local
+        refinement elsewhere (refinement/local_limit.py ``LimitWalk``)."""
+        return LimitWalk(level, self, boundary, options)
 
     def inexact_limit_vertices(self, level, boundary, options):
         """Where closed-form limit masks are not exact: darts, interior valence 2
@@ -96,8 +102,8 @@ class Interpolating:
     """Mixin of the interpolating schemes (and Simple): every vertex of every
     level is already on the limit surface, so the limit stencil is the identity."""
 
-    def limit(self, level, boundary, options):
-        return Stencil.identity(level.topology.n_vertices)
+    def limit_operator(self, level, boundary, options):
+        return KnownLimit(Stencil.identity(level.topology.n_vertices))
 
 
 class QuadSplitScheme(Scheme):

@@ -20,6 +20,7 @@ from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement import dual
 from ..refinement.level import Level
+from ..refinement.local_limit import KnownLimit
 from ..refinement.splits import Split
 from ..rules import sharpness as sh
 from ..rules.options import check_choice, get_face_budget
@@ -118,9 +119,9 @@ class DooSabinScheme(Scheme):
                                    layout.n_points, level.topology.n_vertices)
         return child, LevelStencil(main), split.corner_stencil
 
-    def limit(self, level, boundary, options):
-        return limit_stencil(level.topology, self.features(level, boundary),
-                             WEIGHT_RULES[options["weights"]])
+    def limit_operator(self, level, boundary, options):
+        return KnownLimit(limit_stencil(level.topology, self.features(level, boundary),
+                                        WEIGHT_RULES[options["weights"]]))
 
 
 # --------------------------------------------------------------------- split

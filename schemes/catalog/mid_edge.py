@@ -25,6 +25,7 @@ from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement import dual
 from ..refinement.level import Level
+from ..refinement.local_limit import KnownLimit
 from ..refinement.splits import Split
 from ..rules import sharpness as sh
 from ..rules.options import get_face_budget
@@ -107,11 +108,11 @@ class MidEdgeScheme(Scheme):
                                    layout.n_points, level.topology.n_vertices)
         return child, LevelStencil(main), split.corner_stencil
 
-    def limit(self, level, boundary, options):
+    def limit_operator(self, level, boundary, options):
         stars = np.zeros(level.topology.n_vertices, dtype=bool)
         stars[level.metadata.get(STARS_KEY, np.zeros(0, INDEX))] = True
-        return limit_stencil(level.topology, self.features(level, boundary),
-                             inserting(level), stars)
+        return KnownLimit(limit_stencil(level.topology, self.features(level, boundary),
+                                        inserting(level), stars))
 
 
 def starting_step(mesh, name):

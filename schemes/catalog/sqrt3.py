@@ -21,7 +21,7 @@ from ..core.checks import short
 from ..core.errors import OptionError
 from ..core.mesh import INDEX
 from ..core.stencil import LevelStencil, Stencil
-from ..refinement.local_limit import sub_level
+from ..refinement.local_limit import KnownLimit, sub_level
 from ..refinement.sqrt3_split import SHARP, sharp_features, sqrt3_split
 from ..rules import sharpness as sh
 from .base import TriangleScheme
@@ -90,8 +90,8 @@ class Sqrt3Scheme(Sqrt3SplitScheme):
                 + centroid_parts(topology, layout)
                 + curve_point_parts(topology, features, layout, BSPLINE_EDGE_MASK))
 
-    def limit(self, level, boundary, options):
-        return local_limit(level, self, boundary, options, depth=LIMIT_DEPTH)
+    def limit_operator(self, level, boundary, options):
+        return KnownLimit(local_limit(level, self, boundary, options, depth=LIMIT_DEPTH))
 
     def limit_masks(self, level, boundary, options):
         features = sharp_features(level.topology, *self.level_sharpness(level, boundary))

@@ -31,50 +31,101 @@ def exact_limit_stencil(level, scheme, boundary, options, depth=DEPTH, masks_of=
 
     ``masks_of(level)`` gives the closed-form masks (default: the limit position
     masks; the limit tangents use the same walk with their own masks)."""
-    masks_of = masks_of or (lambda lv: scheme.limit_masks(lv, boundary, options))
-    masks = masks_of(level)
-    active = np.flatnonzero(scheme.inexact_limit_vertices(level, boundary, options))
-    if len(active) == 0:
-        return masks
-    n = level.topology.n_vertices
-    sub, local = level, active.copy()
-    finishing = []             # per step: (stencil rows of the vertices finished there)
-    steps = []                 # per step: (child-from-sub-level stencil, kept)
-    for step in range(depth + 1):
-        exact = ~scheme.inexact_limit_vertices(sub, boundary, options)[local]
-        if step == depth:
-            exact[:] = True
-        finished = None
-        if step > 0 and exact.any():
-            rows = masks_of(sub).take_rows(local[exact])      # on this step's vertices
-            finished = Stencil(active[exact][rows.rows], rows.cols, rows.weights, n,
-                               rows.n_cols)
-            active, local = active[~exact], local[~exact]
-        finishing.append(finished)
-        if len(active) == 0:
-            break
-        sub, kept = sub_level(sub, local)             # the faces around what is left
-        local = np.arange(len(active), dtype=INDEX)   # tracked come first in ``sub``
-        sub, child_step, _ = scheme.refine(sub, boundary, options)
-        steps.append((child_step, kept, level_size(steps, n)))
-    # Back to the level's vertices, last step first: the finished rows (few,
-    # each with a small support) times each step's stencil, never the
-    # product of the steps themselves.
-    total = None
-    for step in range(len(finishing) - 1, -1, -1):
-        if finishing[step] is not None:
-            total = finishing[step] if total is None else Stencil.concatenate(
-                [(total.rows, total.cols, total.weights),
-                 (finishing[step].rows, finishing[step].cols, finishing[step].weights)],
-                n, total.n_cols)
-        if step > 0 and total is not None:
-            child, kept, parent_size = steps[step - 1]
-            through = child.premultiply(total)
-            total = Stencil(through.rows, kept[through.cols], through.weights, n,
-                            parent_size)
-    return Stencil.concatenate(
-        masks.parts_without_rows(np.unique(total.rows)) +
-        [(total.rows, total.cols, total.weights)], masks.n_rows, masks.n_cols)
+    return LimitWalk(level, scheme, boundary, options, depth, masks_of).stencil()
+
+
+class LimitWalk:
+    """The local refinement ``exact_limit_stencil`` makes, kept as its steps: the
+    closed-form masks, each step's stencil around the vertices still pending,
+    and the rows finished after each step.
+
+    ``apply_columns`` carries values through those steps (no product of
+    stencils: what a first evaluation needs); ``stencil()`` multiplies the
+    finished rows back to the level's vertices once (for re-evaluation).  The
+    two agree to round-off (the same sums, grouped differently)."""
+
+    def __init__(self, level, scheme, boundary, options, depth=DEPTH, masks_of=None):
+        masks_of = masks_of or (lambda lv: scheme.limit_masks(lv, boundary, options))
+        self.masks = masks_of(level)
+        self.n = n = level.topology.n_vertices
+        active = np.flatnonzero(scheme.inexact_limit_vertices(level, boundary, options))
+        self.finishing = []        # per step: (level vertices, their rows on the step's points)
+        self.steps = []            # per step: (child-from-sub-level stencil, kept, parent size)
+        self._stencil = None
+        sub, local = level, active.copy()
+        for step in range(depth + 1 if len(active) else 0):
+            exact = ~scheme.inexact_limit_vertices(sub, boundary, options)[local]
+            if step == depth:
+                exact[:] = True
+            finished = None
+            if step > 0 and exact.any():
+                finished = (active[exact], masks_of(sub).take_rows(local[exact]))
+                active, local = active[~exact], local[~exact]
+            self.finishing.append(finished)
+            if len(active) == 0:
+                break
+            sub, kept = sub_level(sub, local)             # the faces around what is left
+            local = np.arange(len(active), dtype=INDEX)   # tracked come first in ``sub``
+            sub, child_step, _ = scheme.refine(sub, boundary, options)
+            self.steps.append((child_step, kept, level_size(self.steps, n)))
+
+    def apply_columns(self, columns):
+        """The limit of ``columns`` (k, level vertices) -> (k, level vertices)."""
+        out = self.masks.apply_columns(columns)
+        for step, finished in enumerate(self.finishing):
+            if finished is not None:
+                vertices, rows = finished
+                out[:, vertices] = rows.apply_columns(columns)
+            if step < len(self.steps):
+                child, kept, _ = self.steps[step]
+                columns = child.apply_columns(np.ascontiguousarray(columns[:, kept]))
+        return out
+
+    @property
+    def stencil_made(self):
+        return self._stencil is not None
+
+    def stencil(self):
+        """The limit stencil on the level's vertices (made once)."""
+        if self._stencil is None:
+            self._stencil = self._multiplied_out()
+        return self._stencil
+
+    def _multiplied_out(self):
+        # Back to the level's vertices, last step first: the finished rows (few,
+        # each with a small support) times each step's stencil, never the
+        # product of the steps themselves.
+        n, total = self.n, None
+        for step in range(len(self.finishing) - 1, -1, -1):
+            if self.finishing[step] is not None:
+                vertices, rows = self.finishing[step]
+                finished = Stencil(vertices[rows.rows], rows.cols, rows.weights, n, rows.n_cols)
+                total = finished if total is None else Stencil.concatenate(
+                    [(total.rows, total.cols, total.weights),
+                     (finished.rows, finished.cols, finished.weights)], n, total.n_cols)
+            if step > 0 and total is not None:
+                child, kept, parent_size = self.steps[step - 1]
+                through = child.premultiply(total)
+                total = Stencil(through.rows, kept[through.cols], through.weights, n,
+                                parent_size)
+        if total is None:
+            return self.masks
+        return Stencil.concatenate(
+            self.masks.parts_without_rows(np.unique(total.rows)) +
+            [(total.rows, total.cols, total.weights)], self.masks.n_rows, self.masks.n_cols)
+
+
+class KnownLimit:
+    """A limit stencil already made, as a limit operator (``LimitWalk``'s two methods)."""
+
+    def __init__(self, stencil):
+        self._stencil = stencil
+
+    def apply_columns(self, columns):
+        return self._stencil.apply_columns(columns)
+
+    def stencil(self):
+        return self._stencil
 
 
 def level_size(steps, n):

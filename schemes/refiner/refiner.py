@@ -2,7 +2,7 @@
 
 ``Refiner(mesh, scheme, levels)`` checks the input, refuses requests over the
 face budget before allocating, refines the topology level by level and keeps
-one ``LevelStencil`` per level (plus a limit stencil).  ``evaluate()`` maps new
+one ``LevelStencil`` per level (plus a limit stencil, made on first use).  ``evaluate()`` maps new
 cage positions through those tables without touching the topology again,
 which is what animation and live editing need; ``result()`` is the refined
 PolyMesh with creases and attributes carried (``carry.py``).  Like
@@ -145,10 +145,12 @@ class Refiner:
             self.corner_steps.append(corner_step)
             if cage is not None:
                 cage.push(step)
-        self.limit_step = (self.scheme.limit(level, self.boundary, self.options)
-                           if self.limit and self.levels > 0 else None)
-        if cage is not None and self.limit_step is not None:
-            cage.push(self.limit_step)
+        # the limit as an operator: the cage's positions go through it directly;
+        # its stencil (``limit_step``) is made when re-evaluation first needs it
+        self.limit_operator = (self.scheme.limit_operator(level, self.boundary, self.options)
+                       if self.limit and self.levels > 0 else None)
+        if cage is not None and self.limit_operator is not None:
+            cage.push(self.limit_operator)
         self._cage_evaluation = cage
         self.level = level
         self._tangents = None
@@ -158,9 +160,14 @@ class Refiner:
     def topology(self):
         return self.level.topology
 
+    @property
+    def limit_step(self):
+        """The limit stencil on the last level's vertices (None without the limit)."""
+        return None if self.limit_operator is None else self.limit_operator.stencil()
+
     def all_steps(self):
         return ([self.prepare_step] if self.prepare_step is not None else []) + self.steps + \
-            ([self.limit_step] if self.limit_step is not None else [])
+            ([self.limit_step] if self.limit_operator is not None else [])
 
     def evaluate(self, values, *, limit=None):
         """Child values from base values (N, ...) through the cached stencils.
@@ -182,9 +189,19 @@ class Refiner:
             columns = self.prepare_step.apply_columns(columns)
         for step in self.steps:
             columns = step.apply_columns(columns)
-        if self.limit_step is not None and limit is not False:
+        if self.limit_operator is not None and limit is not False:
             columns = self.limit_step.apply_columns(columns)
         return columns.T.reshape((len(columns[0]),) + shape)
+
+    def _evaluate_once(self, positions):
+        """``evaluate(positions)`` for a first evaluation, as ``evaluate_cage``
+        computes it: the limit through its operator, without making its
+        stencil (the two agree to round-off, about 1e-15, where the limit
+        walks down semi-sharp creases, darts and valence-2 vertices)."""
+        at_level = self.evaluate(positions, limit=False)
+        if self.limit_operator is None:
+            return at_level
+        return self.limit_operator.apply_columns(np.ascontiguousarray(at_level.T)).T
 
     def limit_normals(self, positions=None):
         """(N', 3) unit normals of the limit surface at the result's vertices, from
@@ -253,7 +270,7 @@ class Refiner:
             positions, self._cage_evaluation = self._cage_evaluation.positions(), None
         elif not given:
             with np.errstate(over="ignore", invalid="ignore"):     # reported just below
-                positions = self.evaluate(cage.positions)
+                positions = self._evaluate_once(cage.positions)
         if not given:
             positions = np.ascontiguousarray(check_finite_result(positions, cage.positions))
         level, topology = self.level, self.level.topology

@@ -76,3 +76,24 @@ def test_limit_stencil_rows_sum_to_one():
     mesh = meshes.with_random_creases(meshes.suzanne(), seed=4)
     stencil = schemes.Refiner(mesh, "catmull_clark", 2, limit=True).stencil()
     assert np.allclose(stencil.row_sums(), 1.0)
+
+
+@pytest.mark.parametrize("scheme", ["catmull_clark", "loop"])
+def test_the_walk_evaluated_directly_equals_its_stencil(scheme):
+    """A first evaluation carries the positions down the local limit walk
+    (``LimitWalk.apply_columns``) and never multiplies its stencil out; the
+    re-evaluations use that stencil.  Both are the same limit, to round-off."""
+    mesh = meshes.with_random_creases(meshes.suzanne(), 5)
+    refiner = schemes.Refiner(mesh, scheme, 2, limit=True)
+    result = refiner.result()
+    walk = refiner.limit_operator
+    assert not walk.stencil_made, "the first evaluation made no stencil"
+    assert sum(f is not None for f in walk.finishing) >= 2, "the walk finishes rows"
+    again = refiner.evaluate(mesh.positions)
+    assert walk.stencil_made
+    assert np.abs(result.positions - again).max() < 1e-13
+    level = refiner.evaluate(mesh.positions, limit=False)
+    walked = np.unique(np.concatenate([f[0] for f in walk.finishing if f is not None]))
+    assert np.abs(again[walked] - level[walked]).max() > 1e-3, "the walk moved them"
+    eager = schemes.Refiner(mesh, scheme, 2, limit=True, evaluate_cage=True).result()
+    assert np.array_equal(eager.positions, result.positions)
