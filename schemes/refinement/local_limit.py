@@ -59,7 +59,7 @@ class LimitWalk:
                 exact[:] = True
             finished = None
             if step > 0 and exact.any():
-                finished = (active[exact], masks_of(sub).take_rows(local[exact]))
+                finished = (active[exact], _rows_at(masks_of, sub, local[exact]))
                 active, local = active[~exact], local[~exact]
             self.finishing.append(finished)
             if len(active) == 0:
@@ -115,6 +115,16 @@ class LimitWalk:
             [(total.rows, total.cols, total.weights)], self.masks.n_rows, self.masks.n_cols)
 
 
+def _rows_at(masks_of, level, vertices):
+    """``masks_of(level).take_rows(vertices)``, made on the faces around
+    ``vertices`` only: a vertex's limit mask reads its own rule and 1-ring,
+    which ``sub_level`` keeps whole (as the walk itself relies on)."""
+    around, kept = sub_level(level, vertices)
+    rows = masks_of(around).take_rows(np.arange(len(vertices)))
+    return Stencil(rows.rows, kept[rows.cols], rows.weights, rows.n_rows,
+                   level.topology.n_vertices)
+
+
 class KnownLimit:
     """A limit stencil already made, as a limit operator (``LimitWalk``'s two methods)."""
 
@@ -126,6 +136,13 @@ class KnownLimit:
 
     def stencil(self):
         return self._stencil
+
+
+def _marked(size, indices, as_mask=False):
+    """``np.unique(indices)`` of values in 0..size-1 (or its (size,) mask)."""
+    mask = np.zeros(size, bool)
+    mask[indices] = True
+    return mask if as_mask else np.flatnonzero(mask)
 
 
 def level_size(steps, n):
@@ -141,16 +158,23 @@ def sub_level(level, vertices):
     its order, starting with ``vertices`` themselves.
     """
     topology = level.topology
-    faces = np.unique(topology.corner_faces[np.isin(topology.corner_verts, vertices)])
+    # sorted unique faces, vertices and edges from masks (no sorts: the same arrays)
+    faces = _marked(topology.n_faces, topology.corner_faces[
+        _marked(topology.n_vertices, vertices, as_mask=True)[topology.corner_verts]])
     sizes = topology.face_sizes[faces]
     starts = topology.face_offsets[faces]
     corners = np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(sizes.sum())
     cv = topology.corner_verts[corners]
-    others = np.setdiff1d(np.unique(cv), vertices)
-    kept = np.concatenate([vertices, others]).astype(INDEX)
+    others = _marked(topology.n_vertices, cv, as_mask=True)
+    others[vertices] = False
+    kept = np.concatenate([vertices, np.flatnonzero(others)]).astype(INDEX)
     vertex_map = np.full(topology.n_vertices, -1, INDEX)
     vertex_map[kept] = np.arange(len(kept))
-    used_edges, corner_edges = np.unique(topology.corner_edges[corners], return_inverse=True)
+    edges_here = topology.corner_edges[corners]
+    used_edges = _marked(topology.n_edges, edges_here)
+    edge_map = np.zeros(topology.n_edges, INDEX)
+    edge_map[used_edges] = np.arange(len(used_edges))
+    corner_edges = edge_map[edges_here]
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(INDEX)
     sub_topology = Topology(len(kept), offsets, vertex_map[cv],
                             vertex_map[topology.edges[used_edges]],
