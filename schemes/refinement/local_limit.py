@@ -12,8 +12,10 @@ of its edges and the face points of its faces), so we refine only the faces
 around those vertices, drop everything else after each step, and apply the
 masks after ``depth`` steps, when semi-sharp features are gone and the
 remaining error has shrunk by the subdominant eigenvalue (at most 0.6 for
-Catmull-Clark) to the power ``depth``.  The result is a stencil on the level's
-vertices, so it is cached like any other.
+Catmull-Clark) to the power ``depth``.  ``LimitWalk`` keeps the steps: a first
+evaluation carries the positions down them, and the stencil on the level's
+vertices (``exact_limit_stencil``, cached like any other) is multiplied out
+only when re-evaluation needs it.
 """
 
 import numpy as np
