@@ -79,7 +79,7 @@ def edge_point_entries(topology, edge_s, vertex_s, tension, variant, row_offset)
     parts = four_point_entries(topology, creased, share[creased], sharp, share > 0,
                                vertex_s, place)
 
-    smooth = rows[share < 1]
+    smooth = _subset(rows, share < 1)
     c0, c1 = topology.edge_corners[smooth, 0], topology.edge_corners[smooth, 1]
     u, v = topology.corner_verts[c0], topology.corner_verts[c1]
     scale = 1.0 - share[smooth]
@@ -87,8 +87,8 @@ def edge_point_entries(topology, edge_s, vertex_s, tension, variant, row_offset)
         ten = np.ones(len(smooth), dtype=bool)
     else:
         ten = ~extraordinary[u] & ~extraordinary[v]
-    parts += ten_point_entries(topology, smooth[ten], scale[ten], sharp, regular,
-                               tension, place)
+    parts += ten_point_entries(topology, _subset(smooth, ten), _subset(scale, ten), sharp,
+                               regular, tension, place)
     if not ten.all():
         x_u, x_v = extraordinary[u] & ~ten, extraordinary[v] & ~ten
         ends = x_u.astype(float) + x_v
@@ -115,6 +115,9 @@ def ten_point_entries(topology, rows, scale, sharp, regular, tension, place):
         for wing in (nxt[side], prv[side]):          # the triangle's other two edges
             across = twin[wing]
             flat = (across < 0) | sharp[ce[wing]]
+            if not flat.any():                       # no wing reflected (a smooth patch)
+                parts.append((rows, cv[prv[across]], wing_weight, *place))
+                continue
             keep = ~flat
             parts.append((rows[keep], cv[prv[across[keep]]], wing_weight[keep], *place))
             f, weight = wing[flat], wing_weight[flat]
@@ -124,6 +127,11 @@ def ten_point_entries(topology, rows, scale, sharp, regular, tension, place):
         if w != 0.0:
             parts += line_beyond_entries(topology, rows, side, w * scale, regular, place)
     return parts
+
+
+def _subset(values, keep):
+    """values[keep], without the copy when everything is kept."""
+    return values if keep.all() else values[keep]
 
 
 def line_beyond_entries(topology, rows, corners, weight, regular, place):

@@ -108,7 +108,11 @@ class Topology:
         return faces
 
     def next_corners(self):
-        return next_corner(self.face_offsets)
+        return self._next_corners
+
+    @cached_property
+    def _next_corners(self):
+        return _read_only(next_corner(self.face_offsets))
 
     def opposite_corners(self):
         """(C,) the corner two steps on in the same face (the opposite corner of a quad)."""
@@ -118,14 +122,22 @@ class Topology:
         return nxt[nxt]
 
     def prev_corners(self):
-        return prev_corner(self.face_offsets)
+        return self._prev_corners
+
+    @cached_property
+    def _prev_corners(self):
+        return _read_only(prev_corner(self.face_offsets))
 
     def corner_twins(self):
         """(C,) the corner of the neighbouring face that runs along c's outgoing
         edge the other way (it starts at c's next vertex); -1 on boundary edges."""
+        return self._corner_twins
+
+    @cached_property
+    def _corner_twins(self):
         pair = self.edge_corners[self.corner_edges]
         corners = np.arange(self.n_corners, dtype=INDEX)
-        return np.where(pair[:, 0] == corners, pair[:, 1], pair[:, 0])
+        return _read_only(np.where(pair[:, 0] == corners, pair[:, 1], pair[:, 0]))
 
     def rotate_corners(self):
         """(C,) around c's vertex, counter-clockwise: the corner of the next face,
@@ -213,3 +225,9 @@ class Topology:
         if len(bad):
             raise TopologyError(f"vertex {bad[0]} joins {fans[bad[0]]} separate fans of "
                                 f"faces (a non-manifold 'bow-tie' vertex)")
+
+
+def _read_only(array):
+    """``array``, made read-only: the cached corner maps are shared by every caller."""
+    array.flags.writeable = False
+    return array
