@@ -41,6 +41,7 @@ CHECK_LEVELS = 3        # levels over which the non-negativity of every step is 
 RING_MARGIN = 3         # rings kept around the sampled region (exact: tests)
 PRUNE_FACTOR = 2.0      # see _keep
 MARGIN_FACTOR = 4.0
+SLOWEST_RATIO = 0.9     # the largest ratio of successive increments the margin assumes
 ABSOLUTE_MARGIN = 1e-4
 NEGATIVE = -1e-12       # weights below this are negative (round-off above)
 # Rows sampled in one run (scheme, options, boundary mode) at most.  Near the
@@ -86,7 +87,7 @@ def mesh_lebesgue_constant(mesh, scheme, *, boundary="edge_only", **options):
         if L > 1.0:
             result = _run(get_scheme(scheme), checked, boundary, mesh, None,
                           levels=MAX_LEVELS)
-            L = max(L, result["sampled"][-1] + _margin(result["sampled"]))
+            L = max(L, result["sampled"][-1] + _margin(result["sampled"], result["capped"]))
         _mesh_cache[key] = L
     return _mesh_cache[key]
 
@@ -498,12 +499,16 @@ def _converged(history):
     return history[-1] - history[-2] < TOLERANCE and history[-2] - history[-3] < TOLERANCE
 
 
-def _margin(history):
-    """The safety margin above the sampled value (docs/bounds.md)."""
+def _margin(history, capped=False):
+    """The safety margin above the sampled value (docs/bounds.md).  A run that
+    stopped at the row cap had not converged: its tail takes the slowest
+    ratio allowed."""
     d = np.diff([1.0] + list(history))
     last = float(d[-1])
     previous = float(d[-2]) if len(d) > 1 else last
-    q = 0.5 if previous <= 0 else min(max(last / previous, 0.5), 0.9)
+    q = 0.5 if previous <= 0 else min(max(last / previous, 0.5), SLOWEST_RATIO)
+    if capped:
+        q = SLOWEST_RATIO
     return MARGIN_FACTOR * last * q / (1 - q) + ABSOLUTE_MARGIN
 
 
@@ -562,7 +567,7 @@ def lebesgue_samples(scheme, *, full=False, **options):
         history = result["sampled"]
         histories[mode] = history
         sampled = max(sampled, history[-1])
-        L = max(L, history[-1] + _margin(history))
+        L = max(L, history[-1] + _margin(history, result["capped"]))
     return {"L": L, "sampled": sampled, "history": histories, "nonnegative": False,
             "min_weight": smallest, "seconds": time.perf_counter() - start}
 

@@ -270,3 +270,19 @@ def test_four_point_curve_L_by_two_methods():
     assert other[-1] > curve[-1]
     # butterfly along a boundary is this rule: L of butterfly is at least that
     assert schemes.lebesgue_constant("butterfly") > curve[-1]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_run_stopped_at_the_row_cap_gets_the_slowest_tail(seed):
+    """Stopped before it converged, a run's increments may still shrink as
+    slowly as SLOWEST_RATIO allows: its margin is never below the converged
+    estimate and is that slowest geometric tail (4 d q / (1 - q))."""
+    rng = np.random.default_rng(seed)
+    history = list(1.0 + np.cumsum(rng.random(5) * 0.05 * (rng.random(5) > 0.3)))
+    if history[-1] == history[-2]:
+        history[-1] += 0.01
+    capped, free = bounds._margin(history, True), bounds._margin(history)
+    assert capped >= free
+    last, q = history[-1] - history[-2], bounds.SLOWEST_RATIO
+    assert capped == pytest.approx(bounds.MARGIN_FACTOR * last * q / (1 - q)
+                                   + bounds.ABSOLUTE_MARGIN)
