@@ -157,7 +157,7 @@ def doo_sabin_split(parent, features, rule=doo_sabin_weights):
     rot = parent.corner_twins()[prv]
     in_edge = ce[prv]
     feat = features.edge
-    k0, k1 = parent.edge_corners[:, 0], parent.edge_corners[:, 1]
+    k0 = parent.edge_corners[:, 0]
     fe = np.flatnonzero(feat).astype(INDEX)
     rank = np.full(n_e, -1, dtype=INDEX)
     rank[fe] = np.arange(len(fe), dtype=INDEX)

@@ -181,7 +181,7 @@ def mid_edge_split(parent, features, insert):
     """
     n_c, n_e, n_v = parent.n_corners, parent.n_edges, parent.n_vertices
     corners = np.arange(n_c, dtype=INDEX)
-    cv, ce = parent.corner_verts, parent.corner_edges
+    ce = parent.corner_edges
     nxt, prv = parent.next_corners(), parent.prev_corners()
     crease = ~features.pinned & (features.count == 2) & insert
     star_vertices = np.flatnonzero(features.pinned | crease).astype(INDEX)

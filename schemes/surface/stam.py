@@ -333,7 +333,7 @@ class TrianglePatches:
         boundary curve is then the cubic B-spline of the boundary points."""
         cv, nxt, prv, twin = _corner_maps(topology)
         c0 = topology.face_offsets[faces] + corner
-        c1, c2 = nxt[c0], nxt[nxt[c0]]
+        c2 = nxt[nxt[c0]]
         cols = [cv[c0]]
         r = c0
         for _ in range(6):

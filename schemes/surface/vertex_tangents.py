@@ -99,7 +99,7 @@ class _Ring:
     def matrix(self, rows, sector_of, sector):
         """(S, parent vertices): the sector's 1-ring subdivision matrix, rows
         and columns in the order of the parent ring vertices returned."""
-        sub, child, v = self.sub.topology, self.child.topology, self.v
+        sub, v = self.sub.topology, self.v
         faces = np.array([f for f in self.faces if sector_of[int(f)] == sector])
         parent = _face_vertices(sub, faces)
         parent = np.concatenate([[v], parent[parent != v]])
