@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..core.mesh import INDEX
+from ..core.mesh import INDEX, ranges
 from ..core.stencil import LevelStencil, Stencil
 from ..refinement.splits import quad_split, split_beside
 from ..rules.four_point import SHARP, four_point_entries
@@ -150,8 +150,7 @@ class EndClasses:
         start = np.searchsorted(member_key, key, side="left")
         count = np.searchsorted(member_key, key, side="right") - start   # >= 1: the edge
         pick = np.repeat(np.arange(len(rows)), count)
-        first = np.repeat(start - np.cumsum(count) + count, count)
-        gathered = member[first + np.arange(len(pick))]
+        gathered = member[ranges(start, count)]
         a = self.topology.corner_verts[corners]
         return [(rows, a, 2.0 * weight, *place),
                 (rows[pick], gathered, -(weight / count)[pick], *place)]

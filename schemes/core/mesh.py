@@ -270,6 +270,15 @@ def take_or_zero(values, origin):
     return out
 
 
+def ranges(starts, counts):
+    """The indices start, ..., start + count - 1 of every (start, count), one
+    range after the other (the entries of rows, faces or loops picked from
+    arrays stored back to back)."""
+    counts = np.asarray(counts)
+    return np.repeat(starts - np.cumsum(counts) + counts, counts) + \
+        np.arange(int(counts.sum()), dtype=INDEX)
+
+
 def next_corner(face_offsets):
     """(C,) the next corner of the same face, cyclically."""
     n_corners = int(face_offsets[-1])
@@ -354,8 +363,8 @@ def _flatten_faces(faces, n_vertices):
             raise TopologyError(f"face {face} has a non-integer vertex index {short(value)}")
         if not INT64_MIN <= value <= INT64_MAX:
             face = int(np.searchsorted(np.cumsum(sizes), i, side="right"))
-            raise TopologyError(f"face {face} uses vertex {index_text(value)}, out of range for "
-                                f"{n_vertices} vertices")
+            raise TopologyError(f"face {face} uses vertex {index_text(value)}, out of range "
+                                f"for {n_vertices} vertices")
     offsets = np.zeros(len(sizes) + 1, dtype=INDEX)
     np.cumsum(sizes, out=offsets[1:])
     return offsets, np.array(flat, dtype=INDEX)

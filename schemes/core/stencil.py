@@ -17,7 +17,7 @@ Large applications run the data's columns (x, y, z) on a small thread pool
 
 import numpy as np
 
-from .mesh import INDEX, REAL
+from .mesh import INDEX, REAL, ranges
 from .threads import map_columns
 
 
@@ -147,8 +147,7 @@ class Stencil:
         counts = starts[1:] - starts[:-1]
         per_entry = counts[a.cols]
         rows = np.repeat(a.rows, per_entry)
-        base = np.repeat(starts[a.cols] - np.cumsum(per_entry) + per_entry, per_entry)
-        picks = base + np.arange(len(rows))
+        picks = ranges(starts[a.cols], per_entry)
         weights = np.repeat(a.weights, per_entry) * b_weights[picks]
         return Stencil(rows, b_cols[picks], weights, a.n_rows, first.n_cols).coalesced()
 

@@ -107,6 +107,16 @@ class Topology:
                          self.corner_faces[np.maximum(self.edge_corners, 0)], -1)
         return faces
 
+    def faces_around(self, vertices):
+        """Sorted faces with a corner at any of ``vertices``."""
+        return _through_corners(vertices, self.corner_verts, self.n_vertices,
+                                self.corner_faces, self.n_faces)
+
+    def face_vertices(self, faces):
+        """Sorted vertices of ``faces``."""
+        return _through_corners(faces, self.corner_faces, self.n_faces,
+                                self.corner_verts, self.n_vertices)
+
     def next_corners(self):
         return self._next_corners
 
@@ -225,6 +235,16 @@ class Topology:
         if len(bad):
             raise TopologyError(f"vertex {bad[0]} joins {fans[bad[0]]} separate fans of "
                                 f"faces (a non-manifold 'bow-tie' vertex)")
+
+
+def _through_corners(chosen, corner_from, n_from, corner_to, n_to):
+    """Sorted distinct ``corner_to`` of the corners whose ``corner_from`` is
+    among ``chosen`` (both numbered from 0; masks, no sort)."""
+    picked = np.zeros(n_from, bool)
+    picked[chosen] = True
+    reached = np.zeros(n_to, bool)
+    reached[corner_to[picked[corner_from]]] = True
+    return np.flatnonzero(reached)
 
 
 def _read_only(array):

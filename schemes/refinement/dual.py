@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import OptionError
-from ..core.mesh import INDEX
+from ..core.mesh import INDEX, ranges
 from ..core.stencil import LevelStencil, Stencil
 from ..core.topology import Topology
 from ..rules import sharpness as sh
@@ -242,9 +242,7 @@ def _whole_faces(loops):
 
 def _items_of(loops, regions):
     """The item indices of the given regions, region after region."""
-    sizes = loops.size[regions]
-    return np.repeat(loops.start[regions] - np.cumsum(sizes) + sizes, sizes) + \
-        np.arange(int(sizes.sum()), dtype=INDEX)
+    return ranges(loops.start[regions], loops.size[regions])
 
 
 def _successor(loops, items):

@@ -20,7 +20,7 @@ only when re-evaluation needs it.
 
 import numpy as np
 
-from ..core.mesh import INDEX
+from ..core.mesh import INDEX, ranges
 from ..core.stencil import Stencil
 from ..core.topology import Topology
 from .level import Level
@@ -161,11 +161,10 @@ def sub_level(level, vertices):
     """
     topology = level.topology
     # sorted unique faces, vertices and edges from masks (no sorts: the same arrays)
-    faces = _marked(topology.n_faces, topology.corner_faces[
-        _marked(topology.n_vertices, vertices, as_mask=True)[topology.corner_verts]])
+    faces = topology.faces_around(vertices)
     sizes = topology.face_sizes[faces]
     starts = topology.face_offsets[faces]
-    corners = np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(sizes.sum())
+    corners = ranges(starts, sizes)
     cv = topology.corner_verts[corners]
     others = _marked(topology.n_vertices, cv, as_mask=True)
     others[vertices] = False

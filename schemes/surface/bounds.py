@@ -23,7 +23,7 @@ from ..catalog.base import QuadSplitScheme
 from ..catalog.curves import curve_stencil
 from ..core.checks import first_non_finite, real_array
 from ..core.errors import GeometryError, OptionError
-from ..core.mesh import INDEX, REAL, PolyMesh
+from ..core.mesh import INDEX, REAL, PolyMesh, ranges
 from ..core.stencil import LevelStencil, Stencil
 from ..core.topology import Topology
 from ..refinement.local_limit import sub_level
@@ -203,8 +203,8 @@ def _region(mesh, centre, sector=None, per_sector=0, rings=2):
     topology = Topology.of_mesh(mesh)
     vertices = np.array([centre], INDEX)
     for _ in range(rings - 1):
-        vertices = _face_vertices(topology, _faces_touching(topology, vertices))
-    faces = _faces_touching(topology, vertices)
+        vertices = topology.face_vertices(topology.faces_around(vertices))
+    faces = topology.faces_around(vertices)
     if sector:
         faces = faces[faces < per_sector]
     return faces
@@ -319,10 +319,8 @@ def _compose(a, b, width, chunk_cells=4_000_000):
         lo, hi = np.searchsorted(ar, [r0, r0 + step])
         rows, cols, weights = ar[lo:hi], ac[lo:hi], aw[lo:hi]
         per_entry = counts[cols]
-        total = int(per_entry.sum())
         expanded_rows = np.repeat(rows - r0, per_entry)
-        base = np.repeat(starts[cols] - np.cumsum(per_entry) + per_entry, per_entry)
-        picks = base + np.arange(total)
+        picks = ranges(starts[cols], per_entry)
         dense = np.bincount(expanded_rows * width + b.cols[picks],
                             np.repeat(weights, per_entry) * b.weights[picks],
                             minlength=min(step, a.n_rows - r0) * width)
@@ -347,30 +345,11 @@ def _rows_from(first, first_rows, second, second_rows, wanted):
     rows = np.concatenate([first.rows, second.rows + first.n_rows])
     starts = np.searchsorted(rows, np.arange(first.n_rows + second.n_rows + 1))
     counts = (starts[1:] - starts[:-1])[source]
-    picks = np.repeat(starts[source] - np.cumsum(counts) + counts, counts) \
-        + np.arange(int(counts.sum()))
+    picks = ranges(starts[source], counts)
     cols = np.concatenate([first.cols, second.cols])[picks]
     weights = np.concatenate([first.weights, second.weights])[picks]
     return Stencil(np.repeat(np.arange(len(wanted), dtype=INDEX), counts), cols, weights,
                    len(wanted), first.n_cols)
-
-
-def _faces_touching(topology, vertices):
-    """Sorted faces with a corner at ``vertices`` (a mask, not a sort: same result)."""
-    mask = np.zeros(topology.n_vertices, bool)
-    mask[vertices] = True
-    touching = np.zeros(topology.n_faces, bool)
-    touching[topology.corner_faces[mask[topology.corner_verts]]] = True
-    return np.flatnonzero(touching)
-
-
-def _face_vertices(topology, faces):
-    """Sorted vertices of ``faces``."""
-    mask = np.zeros(topology.n_faces, bool)
-    mask[faces] = True
-    used = np.zeros(topology.n_vertices, bool)
-    used[topology.corner_verts[mask[topology.corner_faces]]] = True
-    return np.flatnonzero(used)
 
 
 def _rows_of(step, table, rows):
@@ -386,10 +365,10 @@ def _trim(level, region_faces, rings):
     """(sub level, kept vertices, region faces in the sub level): the faces within
     ``rings`` rings of the region's vertices."""
     topology = level.topology
-    vertices = _face_vertices(topology, region_faces)
+    vertices = topology.face_vertices(region_faces)
     for _ in range(rings - 1):
-        vertices = _face_vertices(topology, _faces_touching(topology, vertices))
-    faces = _faces_touching(topology, vertices)
+        vertices = topology.face_vertices(topology.faces_around(vertices))
+    faces = topology.faces_around(vertices)
     sub, kept = sub_level(level, vertices)
     return sub, kept, np.flatnonzero(np.isin(faces, region_faces))
 
@@ -436,9 +415,9 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
         if identity and not _is_identity(scheme.limit(level, boundary, options)):
             identity = False
         topo = level.topology
-        region_vertices = _face_vertices(topo, region)
+        region_vertices = topo.face_vertices(region)
         # rows: the region's vertices and their neighbours (for the Laplacian)
-        near = _face_vertices(topo, _faces_touching(topo, region_vertices)) if prune \
+        near = topo.face_vertices(topo.faces_around(region_vertices)) if prune \
             else region_vertices
         if history and trim and sampled_rows + len(near) > MAX_SAMPLED_ROWS:
             capped = True

@@ -293,11 +293,9 @@ class LimitEvaluator:
         what adaptive.PatchGrids evaluates whole grids with.)"""
         rules = self.rules
         topology = state.level.topology
-        unique = np.unique(faces)
-        corners = (topology.face_offsets[unique][:, None] + np.arange(rules.size)).reshape(-1)
-        vertices = np.unique(topology.corner_verts[corners])
+        vertices = topology.face_vertices(faces)
         sub, kept = sub_level(state.level, vertices)
-        sub_faces = np.unique(topology.corner_faces[np.isin(topology.corner_verts, vertices)])
+        sub_faces = topology.faces_around(vertices)
         local = np.searchsorted(sub_faces, faces)
         child, step, _ = self.scheme.refine(sub, self.boundary, self.options)
         positions = step.apply(state.positions[kept])

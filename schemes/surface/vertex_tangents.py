@@ -62,7 +62,7 @@ class _Ring:
     def __init__(self, sub, child, v):
         self.sub, self.child, self.v = sub, child, v
         topology = sub.topology
-        self.faces = np.unique(topology.corner_faces[topology.corner_verts == v])
+        self.faces = topology.faces_around(v)
 
     def has_tangent_plane(self, sharp, vertex_s):
         topology = self.sub.topology
@@ -101,7 +101,7 @@ class _Ring:
         and columns in the order of the parent ring vertices returned."""
         sub, v = self.sub.topology, self.v
         faces = np.array([f for f in self.faces if sector_of[int(f)] == sector])
-        parent = _face_vertices(sub, faces)
+        parent = sub.face_vertices(faces)
         parent = np.concatenate([[v], parent[parent != v]])
         index = {int(p): i for i, p in enumerate(parent)}
         s = np.zeros((len(parent), len(parent)))
@@ -118,9 +118,9 @@ class _Ring:
         """Child vertices of the child faces at v that lie in the parent ``faces``."""
         child = self.child.topology
         origin = self.child.splits[-1].face_origin()
-        around = np.unique(child.corner_faces[child.corner_verts == self.v])
+        around = child.faces_around(self.v)
         around = around[np.isin(origin[around], faces)]
-        return _face_vertices(child, around)
+        return child.face_vertices(around)
 
     def _parent_of(self, c):
         sub = self.sub.topology
@@ -285,16 +285,11 @@ def _independent(vectors):
     return chosen
 
 
-def _face_vertices(topology, faces):
-    corners = np.isin(topology.corner_faces, faces)
-    return np.unique(topology.corner_verts[corners])
-
-
 def _face_map(level, tracked):
     """(level faces,) -> index in ``sub_level(level, tracked)`` (-1 if not there):
     sub_level keeps the faces around the tracked vertices in increasing order."""
     topology = level.topology
-    around = np.unique(topology.corner_faces[np.isin(topology.corner_verts, tracked)])
+    around = topology.faces_around(tracked)
     mapping = np.full(topology.n_faces, -1)
     mapping[around] = np.arange(len(around))
     return mapping
