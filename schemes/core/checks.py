@@ -143,6 +143,6 @@ def first_non_finite(array):
     return int(bad[0]) if len(bad) else None
 
 
-__all__ = ["count_text", "index_text", "whole_number", "index_array", "real_array", "finite_rows", "first_non_finite",
-           "huge_exponent", "check_finite_result", "short",
+__all__ = ["count_text", "index_text", "whole_number", "index_array", "real_array",
+           "finite_rows", "first_non_finite", "huge_exponent", "check_finite_result", "short",
            "INT64_MIN", "INT64_MAX"]

@@ -2,8 +2,9 @@
 
 ``Refiner(mesh, scheme, levels)`` checks the input, refuses requests over the
 face budget before allocating, refines the topology level by level and keeps
-one ``LevelStencil`` per level (plus a limit stencil, made on first use).  ``evaluate()`` maps new
-cage positions through those tables without touching the topology again,
+one ``LevelStencil`` per level (plus a limit stencil, made on first use).
+``evaluate()`` maps new cage positions through those tables without touching
+the topology again,
 which is what animation and live editing need; ``result()`` is the refined
 PolyMesh with creases and attributes carried (``carry.py``).  Like
 OpenSubdiv's ``Far::TopologyRefiner`` with its ``StencilTable``.
@@ -148,7 +149,7 @@ class Refiner:
         # the limit as an operator: the cage's positions go through it directly;
         # its stencil (``limit_step``) is made when re-evaluation first needs it
         self.limit_operator = (self.scheme.limit_operator(level, self.boundary, self.options)
-                       if self.limit and self.levels > 0 else None)
+                               if self.limit and self.levels > 0 else None)
         if cage is not None and self.limit_operator is not None:
             cage.push(self.limit_operator)
         self._cage_evaluation = cage

@@ -82,16 +82,12 @@ def fourier_basis(n, head, sector):
     single = (freqs == 0) | (2 * freqs == n)                 # no sine mode there
     cos = np.cos(2 * np.pi * j * freqs / n) * np.sqrt(np.where(single, 1, 2) / n)
     sin = np.sin(2 * np.pi * j * freqs / n) * np.sqrt(2 / n)
-    modes = np.stack([cos, np.where(single, np.nan, sin)], axis=2).reshape(n, -1)
-    labels = np.repeat(freqs, 2)
-    keep = ~np.isnan(modes[0])
-    modes, labels = modes[:, keep], labels[keep]
-    ring = np.zeros((n, sector, n, sector))                  # (sector j, slot, mode, slot)
-    for slot in range(sector):
-        ring[:, slot, :, slot] = modes
+    keep = np.stack([np.ones_like(single), ~single], axis=1).reshape(-1)
+    modes = np.stack([cos, sin], axis=2).reshape(n, -1)[:, keep]    # cos, sin per frequency
+    labels = np.repeat(freqs, 2)[keep]
     q = np.zeros((head + sector * n,) * 2)
     q[:head, :head] = np.eye(head)
-    q[head:, head:] = ring.reshape(sector * n, sector * n)
+    q[head:, head:] = np.kron(modes, np.eye(sector))         # each mode on each slot
     ends = head + sector * np.cumsum(np.bincount(labels))
     starts = np.concatenate([[0], ends[:-1]])
     return q, [slice(a, b) for a, b in zip(starts, ends)]

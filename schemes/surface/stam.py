@@ -435,13 +435,11 @@ class Eigenstructure:
         self.n, self.a = n, a
         # above NULL_SPACE_SIZE control points: by the ring's rotational symmetry,
         # not an SVD per eigenvalue (eigen.py; a 400-gon's centre took minutes)
-        spaces = None
-        if k > NULL_SPACE_SIZE:
-            spaces = rotational_eigenspaces(a, n, 1, rules.sector)
-        lam, vectors = spaces if spaces is not None else eigenspaces(a)
+        found = rotational_eigenspaces(a, n, 1, rules.sector) if k > NULL_SPACE_SIZE else None
+        lam, spaces = found if found is not None else eigenspaces(a)
         clusters = clusters_of(lam)
-        self.diagonal = vectors is not None and all(b.shape[1] == c for _, c, b in vectors)
-        vectors = [b for _, _, b in vectors] if self.diagonal else []
+        self.diagonal = spaces is not None and all(b.shape[1] == c for _, c, b in spaces)
+        vectors = [b for _, _, b in spaces] if self.diagonal else []
         mu1 = clusters[1][0]
         if self.diagonal:
             vec = np.concatenate(vectors, axis=1)
