@@ -26,7 +26,7 @@ from ..pipeline.distances import on_faces
 from . import compat
 from .compare import heat_material, write_distance
 
-__all__ = ["ENGINES", "DISTANCE_ATTRIBUTE", "ReportScene"]
+__all__ = ["ENGINES", "DISTANCE_ATTRIBUTE", "ReportScene", "read_image"]
 
 ENGINES = {"CYCLES": "CYCLES", "WORKBENCH": "BLENDER_WORKBENCH"}
 DISTANCE_ATTRIBUTE = "cc_distance"
@@ -260,17 +260,25 @@ class ReportScene:
         result = bpy.ops.render.render(write_still=True, scene=self.scene.name)
         if result != {'FINISHED'} or not path.is_file():
             raise RuntimeError(f"rendering the report panel failed: {result}")
-        image = bpy.data.images.load(str(path))
         try:
-            width, height = image.size
-            pixels = np.empty(width * height * 4, np.float32)
-            image.pixels.foreach_get(pixels)
+            rgba = read_image(path)
         finally:
-            bpy.data.images.remove(image)
             path.unlink()
-        rgba = pixels.reshape(height, width, 4)[::-1]          # Blender's rows are bottom-up
         alpha = rgba[..., 3:]
         return rgba[..., :3] * alpha + (1.0 - alpha)           # over white
+
+
+def read_image(path):
+    """(height, width, 4) float pixels of an image file, top row first (Blender's
+    rows are bottom-up); the image it loads is removed again."""
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * 4, np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[::-1]
 
 
 def _look_at(forward):

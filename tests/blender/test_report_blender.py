@@ -30,22 +30,11 @@ def data_counts():
     return {name: len(getattr(bpy.data, name)) for name in DATA}
 
 
-def read_png(path):
-    """(height, width, 4) float pixels, top row first; the image is removed again."""
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        pixels = np.empty(width * height * 4, np.float32)
-        image.pixels.foreach_get(pixels)
-    finally:
-        bpy.data.images.remove(image)
-    return pixels.reshape(height, width, 4)[::-1]
-
-
 @pytest.fixture(scope="module")
 def addon(installed_extension):
     return {name: importlib.import_module(f"{installed_extension}.{name}")
-            for name in ("schemes", "operators.report", "operators.compare", "pipeline.picture")}
+            for name in ("schemes", "operators.report", "operators.report_render",
+                         "operators.compare", "pipeline.picture")}
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +74,7 @@ def test_pictures_have_four_panels_and_are_not_blank(written, addon):
     assert width == 4 * SIZE
     top, _bottom = addon["pipeline.picture"].strip_heights(SIZE)
     for scheme in SCHEMES:
-        pixels = read_png(out / f"compare_{scheme}.png")
+        pixels = addon["operators.report_render"].read_image(out / f"compare_{scheme}.png")
         assert pixels.shape == (height, width, 4)
         rgb = pixels[top:top + SIZE, :, :3]
         for panel in range(4):
@@ -170,7 +159,8 @@ def test_the_views_show_the_largest_distance(addon, tmp_path):
                                                     levels=2, size=size)
     assert report.views["loop"] == {"second": "max", "ringed": [2]}
     top, _bottom = addon["pipeline.picture"].strip_heights(size)
-    rgb = read_png(tmp_path / "compare_loop.png")[top:top + size, :, :3]
+    picture = addon["operators.report_render"].read_image(tmp_path / "compare_loop.png")
+    rgb = picture[:, :, :3][top:top + size]
     front, second = heat_of(rgb[:, size:2 * size]), heat_of(rgb[:, 2 * size:3 * size])
     assert np.nanmax(front) < 0.85
     assert np.nanmax(second) > 0.93
