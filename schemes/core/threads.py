@@ -3,7 +3,8 @@
 NumPy releases the GIL inside its array kernels (gathers, products,
 ``bincount``), so independent whole-array work can run side by side:
 
-- ``map_columns``: the x, y, z columns of one stencil application;
+- ``map_columns``: the x, y, z columns of one stencil application (or
+  other independent pieces of one array job, such as chunks of rows);
 - ``beside``: one task next to the caller's (a level's split while its
   stencil is assembled);
 - ``in_order``: a queue of tasks run one after the other on one worker (the
@@ -52,14 +53,13 @@ def _executor(name, workers):
 
 
 def map_columns(function, count, entries):
-    """``function(k)`` for k < count, on the pool when there is work enough."""
+    """[``function(k)`` for k < count], on the pool when there is work enough
+    (``entries``: elements each task handles).  The tasks must not wait for
+    other tasks of this pool."""
     if _state["threads"] < 2 or count < 2 or entries * count < PARALLEL_MIN_ENTRIES:
-        for k in range(count):
-            function(k)
-        return
+        return [function(k) for k in range(count)]
     executor = _executor("columns", _state["threads"])
-    for future in [executor.submit(function, k) for k in range(count)]:
-        future.result()
+    return [future.result() for future in [executor.submit(function, k) for k in range(count)]]
 
 
 def beside(function, *args, size=0):

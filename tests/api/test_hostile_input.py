@@ -16,7 +16,7 @@ import meshes
 import schemes
 from hostile import BROKEN_TOPOLOGY, cube_with_uv, ngon, within
 from schemes.catalog import get_scheme
-from schemes.surface import bounds, eigen
+from schemes.surface import bounds, bounds_configurations, eigen
 
 LIMIT = 10.0          # seconds; every case here takes well under 1 s alone
 CUBE = meshes.cube()
@@ -116,7 +116,7 @@ def test_limit_bounds_at_a_rough_tension_finishes():
 
 def test_sampling_stops_at_the_row_cap(monkeypatch):
     monkeypatch.setattr(bounds, "MAX_SAMPLED_ROWS", 2_000)
-    mesh = bounds._fan(6, True, False, rings=4, seed=1)
+    mesh = bounds_configurations.fan(6, True, False, rings=4, seed=1)
     result = bounds._run(get_scheme("butterfly"),
                          {"triangulate": True, "tension": 0.1, "variant": "modified"},
                          "edge_only", mesh, None, levels=bounds.MAX_LEVELS)
