@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from ..catalog import get_scheme
-from ..catalog.base import QuadSplitScheme
+from ..catalog.base import Interpolating, OneToFourScheme, QuadSplitScheme
 from ..catalog.curves import curve_stencil
 from ..core.checks import first_non_finite, real_array
 from ..core.errors import GeometryError, OptionError
@@ -50,6 +50,14 @@ NEGATIVE = -1e-12       # weights below this are negative (round-off above)
 # margin covers the rest.  Measured: the default options sample at most 220k
 # rows (butterfly), butterfly at tension 1/16 398k, so they never reach it.
 MAX_SAMPLED_ROWS = 420_000
+# Rough schemes (docs/bounds.md): when the deviations δ_k of the first
+# ROUGH_CHECK_LEVELS levels shrink by a ratio above ROUGH_RATIO (Hölder
+# exponent below 0.42; the pruning's PRUNE_FACTOR assumes at least 0.63),
+# sampling cannot settle L; the bound is then the sampled maximum plus the
+# deviations' geometric tail, from ROUGH_LEVELS unpruned levels.
+ROUGH_RATIO = 0.75
+ROUGH_CHECK_LEVELS = 2
+ROUGH_LEVELS = 3
 
 _cache = {}
 _mesh_cache = {}
@@ -84,9 +92,7 @@ def mesh_lebesgue_constant(mesh, scheme, *, boundary="edge_only", **options):
         L = lebesgue_constant(scheme, **options)
         checked = dict(key[0][1])
         if L > 1.0:
-            result = _run(get_scheme(scheme), checked, boundary, mesh, None,
-                          levels=MAX_LEVELS)
-            L = max(L, result["sampled"][-1] + _margin(result["sampled"], result["capped"]))
+            L = max(L, _sampled_bound(get_scheme(scheme), checked, boundary, mesh, None)[0])
         _mesh_cache[key] = L
     return _mesh_cache[key]
 
@@ -224,7 +230,7 @@ def _is_identity(stencil):
 
 
 def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=True,
-         rows_out=None, groups=None):
+         rows_out=None, groups=None, deviation_levels=ROUGH_CHECK_LEVELS):
     """Refine ``mesh`` up to ``levels`` times, sampling Σ|w| of the composed rows at
     the vertices of the faces descending from ``region`` (base faces of the
     prepared mesh), trimming to them plus RING_MARGIN rings after each step.
@@ -233,25 +239,21 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
     are numbered within it, see ``_compose``).
 
     Stops early (``capped``) when the rows sampled so far would pass
-    MAX_SAMPLED_ROWS.
+    MAX_SAMPLED_ROWS, and (``rough``, pruned runs only) when the deviations of
+    the first ``deviation_levels`` levels shrink by a ratio above ROUGH_RATIO.
 
     Returns dict(sampled=[running max per level], limit_identity=bool, capped=bool,
-    rows=rows sampled)."""
+    rough=bool, rows=rows sampled, deviations=[δ per level, its first
+    ``deviation_levels`` levels, for schemes whose split nests])."""
     refiner = Refiner(mesh, scheme.name, 0, boundary=boundary, **options)
     level, options = refiner.level, refiner.options
-    if refiner.prepare_step is not None:
-        to_base = refiner.prepare_step.to_stencil()
-    else:
-        to_base = Stencil.identity(mesh.n_vertices)
-    groups = np.zeros(1, INDEX) if groups is None else np.asarray(groups, INDEX)
-    sizes = np.diff(np.append(groups, mesh.n_vertices))
-    width = int(sizes.max())
-    local = to_base.cols - groups[np.searchsorted(groups, to_base.cols, side="right") - 1]
-    to_base = Stencil(to_base.rows, local, to_base.weights, to_base.n_rows, width)
+    to_base, width = _cage_rows(refiner, mesh, groups)
     region = np.arange(level.topology.n_faces, dtype=INDEX) if region is None \
         else np.asarray(region, INDEX)
     best, history, identity, capped, sampled_rows = 1.0, [], True, False, 0
+    deviations, rough = [], False
     for k in range(levels):
+        parent = level.topology
         level, step, _ = scheme.refine(level, boundary, options)
         table = step.to_stencil() if rows_out is not None or not trim else None
         origin = level.splits[-1].face_origin()
@@ -274,6 +276,12 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
             rows_out.append((level, _compose(table, to_base, width), region_vertices))
         best = max(best, float(values[region_vertices].max()))
         history.append(best)
+        if k < deviation_levels and _nests(scheme):
+            deviations.append(_deviation(parent, step, table, region_vertices, to_base,
+                                         width))
+            if prune and _is_rough(deviations):
+                rough = True
+                break
         if prune:
             region = region[_keep(topo, values, region, best, near)]
         if trim:
@@ -287,7 +295,83 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
         if _converged(history):
             break
     return {"sampled": history, "limit_identity": identity, "capped": capped,
-            "rows": sampled_rows}
+            "rough": rough, "rows": sampled_rows, "deviations": deviations}
+
+
+def _cage_rows(refiner, mesh, groups):
+    """(rows of the prepared mesh's vertices on the cage, with each
+    configuration's columns numbered locally; the largest configuration)."""
+    if refiner.prepare_step is not None:
+        to_base = refiner.prepare_step.to_stencil()
+    else:
+        to_base = Stencil.identity(mesh.n_vertices)
+    groups = np.zeros(1, INDEX) if groups is None else np.asarray(groups, INDEX)
+    width = int(np.diff(np.append(groups, mesh.n_vertices)).max())
+    local = to_base.cols - groups[np.searchsorted(groups, to_base.cols, side="right") - 1]
+    return Stencil(to_base.rows, local, to_base.weights, to_base.n_rows, width), width
+
+
+# ------------------------------------------------------------ rough schemes
+def _nests(scheme):
+    """Whether each level's faces split the parent faces in the parameter domain
+    (1-to-4 triangles, Catmull-Clark's quads) and every vertex stays: then the
+    piecewise linear (bilinear) interpolants of the levels nest."""
+    return isinstance(scheme, Interpolating) and isinstance(scheme, (OneToFourScheme,
+                                                                     QuadSplitScheme))
+
+
+def _linear_rows(parent, vertices):
+    """Rows (on the parent's vertices) of the piecewise linear interpolant of the
+    parent level at the child ``vertices`` that are new: the edge midpoint, or
+    the face centroid for a quad split's face points (``splits`` numbering:
+    vertex points, edge points, face points)."""
+    n, n_edges = parent.n_vertices, parent.n_edges
+    on_edge = vertices < n + n_edges
+    edge_rows = np.flatnonzero(on_edge)
+    ends = parent.edges[vertices[on_edge] - n]
+    faces = vertices[~on_edge] - n - n_edges
+    sizes = parent.face_sizes[faces]
+    corners = ranges(parent.face_offsets[faces], sizes)
+    rows = np.concatenate([np.repeat(edge_rows, 2), np.repeat(np.flatnonzero(~on_edge), sizes)])
+    cols = np.concatenate([ends.reshape(-1), parent.corner_verts[corners]])
+    weights = np.concatenate([np.full(2 * len(edge_rows), 0.5), np.repeat(1.0 / sizes, sizes)])
+    return Stencil(rows.astype(INDEX), cols.astype(INDEX), weights, len(vertices),
+                   parent.n_vertices)
+
+
+def _deviation(parent, step, table, region_vertices, to_base, width):
+    """δ = max over the region's new vertices r of Σ_i |S[r, i] - (linear
+    interpolant of the parent rows at r)[i]|: how far this level's interpolant
+    can move from the parent's (docs/bounds.md, "Rough schemes")."""
+    new = region_vertices[region_vertices >= parent.n_vertices]
+    if len(new) == 0:
+        return 0.0
+    scheme_rows = _rows_of(step, table, new)
+    linear = _linear_rows(parent, new)
+    difference = Stencil(np.concatenate([scheme_rows.rows, linear.rows]),
+                         np.concatenate([scheme_rows.cols, linear.cols]),
+                         np.concatenate([scheme_rows.weights, -linear.weights]),
+                         len(new), parent.n_vertices)
+    return float(_abs_row_sums(_compose(difference, to_base, width)).max())
+
+
+def _ratios(deviations):
+    return [b / a for a, b in zip(deviations, deviations[1:]) if a > 0]
+
+
+def _is_rough(deviations):
+    ratios = _ratios(deviations)
+    return bool(ratios) and ratios[-1] > ROUGH_RATIO
+
+
+def _rough_bound(history, deviations):
+    """M_k + Σ_{j>k} δ_j with δ_j = δ_k q^(j-k): the sampled maximum plus every
+    later interpolant's largest move, at the slowest ratio q seen (None when
+    q >= 1: the deviations do not shrink, so no bound follows)."""
+    q = max(_ratios(deviations))
+    if q >= 1.0:
+        return None
+    return history[-1] + deviations[-1] * q / (1.0 - q) + ABSOLUTE_MARGIN
 
 
 def _keep(topology, values, region, best, known):
@@ -371,28 +455,47 @@ def lebesgue_samples(scheme, *, full=False, **options):
     options = {k: v for k, v in options.items() if k not in _REFINER_KEYS}
     positive, smallest = nonnegative(scheme, **options)
     if positive:
-        return {"L": 1.0, "sampled": 1.0, "history": {}, "nonnegative": True,
+        return {"L": 1.0, "sampled": 1.0, "history": {}, "rough": {}, "nonnegative": True,
                 "min_weight": smallest, "seconds": time.perf_counter() - start}
     groups = {}
     for quads in _families(scheme_obj):
         for name, mesh, region, modes in configurations(quads, full=full):
             for mode in modes:
                 groups.setdefault(mode, []).append((mesh, region))
-    histories, L, sampled = {}, 1.0, 1.0
+    histories, rough, L, sampled = {}, {}, 1.0, 1.0
     for mode, items in groups.items():
         mesh, vertex_offsets, face_offsets = union([m for m, _ in items])
         region = np.concatenate([r + f for (_, r), f in zip(items, face_offsets)])
-        result = _run(scheme_obj, options, mode, mesh, region, levels=MAX_LEVELS,
-                      groups=vertex_offsets)
+        bound, result = _sampled_bound(scheme_obj, options, mode, mesh, region, vertex_offsets)
         if not result["limit_identity"]:
             raise NotImplementedError(f"{scheme} has negative weights and a limit "
                                       f"stencil that is not the identity")
-        history = result["sampled"]
-        histories[mode] = history
-        sampled = max(sampled, history[-1])
-        L = max(L, history[-1] + _margin(history, result["capped"]))
-    return {"L": L, "sampled": sampled, "history": histories, "nonnegative": False,
-            "min_weight": smallest, "seconds": time.perf_counter() - start}
+        histories[mode] = result["sampled"]
+        rough[mode] = result["rough"]
+        sampled = max(sampled, result["sampled"][-1])
+        L = max(L, bound)
+    return {"L": L, "sampled": sampled, "history": histories, "rough": rough,
+            "nonnegative": False, "min_weight": smallest,
+            "seconds": time.perf_counter() - start}
+
+
+def _sampled_bound(scheme, options, mode, mesh, region, groups=None):
+    """(L of one sampling run with its margin, the run): the sampled maximum plus
+    the margin, or, for a rough scheme, the bound of ROUGH_LEVELS unpruned levels."""
+    result = _run(scheme, options, mode, mesh, region, levels=MAX_LEVELS, groups=groups)
+    if not result["rough"]:
+        return result["sampled"][-1] + _margin(result["sampled"], result["capped"]), result
+    result = _run(scheme, options, mode, mesh, region, levels=ROUGH_LEVELS, prune=False,
+                  groups=groups, deviation_levels=ROUGH_LEVELS)
+    result["rough"] = True
+    bound = _rough_bound(result["sampled"], result["deviations"])
+    if bound is None:
+        shown = ", ".join(f"{k}={v}" for k, v in options.items() if not k.startswith("_"))
+        raise OptionError(f"{scheme.name}'s limit does not converge with {shown}: its "
+                          f"deviations from the linear interpolant do not shrink from "
+                          f"level to level, so no bound of the limit surface exists; "
+                          f"use a smaller tension")
+    return bound, result
 
 
 def curve_lebesgue_constant(scheme="four_point", levels=10, **kernel_options):

@@ -107,9 +107,10 @@ def test_dual_lower_bounds_stay_below_the_exact_counts():
 @pytest.mark.slow
 def test_limit_bounds_at_a_rough_tension_finishes():
     """Butterfly at tension 0.1 never converged (the sampled rows tripled per
-    level: > 300 s); the sampling now stops at MAX_SAMPLED_ROWS, and the
-    margin keeps L above the deepest value sampled (2.373 at level 6)."""
-    with within(60):
+    level: > 300 s).  Its deviations shrink by only about 0.85 a level, so the
+    sampling stops at level 2 and the rough bound is used (about 2 s); it stays
+    above the deepest value the row-capped sampling reached (2.373 at level 6)."""
+    with within(20):
         lo, hi = schemes.limit_bounds(CUBE, "butterfly", tension=0.1)
     assert hi[0] > 2.373 and np.allclose(lo, -hi)
 
@@ -118,7 +119,7 @@ def test_sampling_stops_at_the_row_cap(monkeypatch):
     monkeypatch.setattr(bounds, "MAX_SAMPLED_ROWS", 2_000)
     mesh = bounds_configurations.fan(6, True, False, rings=4, seed=1)
     result = bounds._run(get_scheme("butterfly"),
-                         {"triangulate": True, "tension": 0.1, "variant": "modified"},
+                         {"triangulate": True, "tension": 0.0625, "variant": "modified"},
                          "edge_only", mesh, None, levels=bounds.MAX_LEVELS)
     assert result["capped"] and result["rows"] <= 2_000 and len(result["sampled"]) >= 1
 
