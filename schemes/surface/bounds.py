@@ -426,14 +426,23 @@ def _families(scheme_obj):
 
 def nonnegative(scheme, **options):
     """(bool, smallest weight) of every step stencil and the limit stencil over
-    CHECK_LEVELS levels on small configurations of both families, both modes."""
-    scheme_obj = get_scheme(scheme)
+    CHECK_LEVELS levels on small configurations of both families, both modes.
+    One level is looked at first: a negative weight there ends the check, and
+    the smallest weight is then the smallest of that level (negative)."""
+    for levels in (1, CHECK_LEVELS):
+        smallest = _smallest_weight(get_scheme(scheme), levels, options)
+        if smallest < NEGATIVE:
+            break
+    return smallest >= NEGATIVE, smallest
+
+
+def _smallest_weight(scheme_obj, levels, options):
     smallest = 0.0
     for quads in (False, True):
         small = configurations(quads, rings=1, full=False)
         for mode in ("edge_only", "edge_and_corner"):
             mesh = union([m for _, m, _, modes in small if mode in modes])[0]
-            refiner = Refiner(mesh, scheme, CHECK_LEVELS, boundary=mode, **options)
+            refiner = Refiner(mesh, scheme_obj.name, levels, boundary=mode, **options)
             for step in refiner.all_steps():
                 table = step.to_stencil() if hasattr(step, "to_stencil") else step.coalesced()
                 smallest = min(smallest, float(table.weights.min()))
@@ -442,7 +451,7 @@ def nonnegative(scheme, **options):
                 smallest = min(smallest, float(limit.coalesced().weights.min()))
             except OptionError:      # semi-sharp features still decaying (dual schemes)
                 pass
-    return smallest >= NEGATIVE, smallest
+    return smallest
 
 
 def lebesgue_samples(scheme, *, full=False, **options):

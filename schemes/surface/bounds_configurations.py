@@ -8,6 +8,7 @@ and the boundary modes; ``union(meshes)`` puts disjoint copies in one mesh so
 one run samples them all.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -96,7 +97,13 @@ def configurations(quads, rings=4, full=True):
     """[(name, mesh, region faces or None for all, boundary modes)] for triangle
     (quads=False) or quad (quads=True) schemes (docs/bounds.md).  ``full=False``
     is the smaller set ``lebesgue_constant`` uses; the tests check that it
-    reaches the maximum of the full set."""
+    reaches the maximum of the full set.  Made once per process (read-only
+    meshes: the samplers only read them)."""
+    return list(_configurations(bool(quads), int(rings), bool(full)))
+
+
+@functools.lru_cache(maxsize=None)
+def _configurations(quads, rings, full):
     regular = 4 if quads else 6
     per = _fan_faces_per_sector(quads, rings)
     both, edge = ("edge_only", "edge_and_corner"), ("edge_only",)
@@ -130,7 +137,7 @@ def configurations(quads, rings=4, full=True):
         elif not quads:
             mesh = triangulate(mesh)
         out.append((name, mesh, np.arange(mesh.n_faces), edge))
-    return out
+    return tuple(out)
 
 
 def _polyhedra():
