@@ -85,13 +85,13 @@ def remove_object(ob):
     bpy.data.meshes.remove(mesh)
 
 
-def add_subsurf(ob, level, limit, name="Subdivision"):
+def add_subsurf(ob, level, limit, name="Subdivision", quality=3):
     for mod in list(ob.modifiers):
         ob.modifiers.remove(mod)
     mod = ob.modifiers.new(name, "SUBSURF")
     mod.levels = mod.render_levels = level
     mod.use_limit_surface = limit
-    mod.quality = 3
+    mod.quality = quality
     return mod
 
 
@@ -107,13 +107,13 @@ def blender_eval(ob):
     return dt, counts
 
 
-def blender_first(cage, level, limit, repeat):
+def blender_first(cage, level, limit, repeat, quality=3):
     """A fresh object and mesh every time: nothing cached anywhere."""
     counts = []
 
     def run(k):
         ob = blender_cage(cage)
-        add_subsurf(ob, level, limit)
+        add_subsurf(ob, level, limit, quality=quality)
         dt, c = blender_eval(ob)
         counts.append(c)
         remove_object(ob)

@@ -8,7 +8,11 @@ Both run in this process, one case after the other, best of N (5; 3 with
 (10k quads), Suzanne subdivided twice (7,872 quads, extraordinary vertices and
 boundaries), the 10k torus with random semi-sharp edge and vertex creases, at
 levels 1-3; a 316 x 316 torus (100k quads) at level 2.  Limit surface off and
-on (Blender: Use Limit Surface, quality 3).
+on (Blender: Use Limit Surface, quality 3, its default).  With the limit on,
+"Bl q10" is Blender at quality 10, where its patches reach the exact limit
+ours gives at darts, boundary corners and semi-sharp creases (at quality 3
+they are up to 4e-3 off there: tests/blender/test_compare_blender.py), and
+"/q10" our time over that one: the comparison at equal exactness.
 
 Blender: a new object and mesh with the modifier (nothing cached), timing
 ``evaluated_depsgraph_get()`` + ``to_mesh()`` (as bench_catmull_clark.py).
@@ -50,7 +54,7 @@ def main():
     cc.print_machine(repeat)
     target = bpy.data.meshes.new("ours")
     header = (f"{'mesh':<20} {'L':>1} {'limit':>5} {'faces':>9} {'Blender':>8} {'ours':>8} "
-              f"{'ours+wr':>8} {'ours/Bl':>7} {'+wr/Bl':>7}")
+              f"{'ours+wr':>8} {'ours/Bl':>7} {'+wr/Bl':>7} {'Bl q10':>8} {'/q10':>5}")
     print("\nFirst evaluation (ms, best of N)\n" + header + "\n" + "-" * len(header))
     worst = 0.0
     for name, cage, levels in cages(args.quick):
@@ -60,9 +64,13 @@ def main():
                 ours, ours_wr, counts = cc.ours_first(cage, level, limit, target, repeat)
                 assert counts == bl_counts, (counts, bl_counts)
                 worst = max(worst, ours / bl)
+                exact = ""
+                if limit:
+                    bl10 = cc.blender_first(cage, level, limit, repeat, quality=10)[0]
+                    exact = f" {bl10:>8.1f} {ours / bl10:>5.2f}"
                 print(f"{name:<20} {level:>1} {'on' if limit else 'off':>5} {counts[1]:>9,} "
                       f"{bl:>8.1f} {ours:>8.1f} {ours_wr:>8.1f} {ours / bl:>7.2f} "
-                      f"{ours_wr / bl:>7.2f}", flush=True)
+                      f"{ours_wr / bl:>7.2f}{exact}", flush=True)
     print(f"\nworst ours/Blender: {worst:.2f}")
     print(f"load after: {os.getloadavg()[0]:.2f} (1-min load average)")
 
