@@ -21,11 +21,11 @@ import numpy as np
 
 from ..catalog import get_scheme
 from ..core.checks import check_finite_result, finite_rows, huge_exponent, whole_number
-from ..core.errors import OptionError
+from ..core.errors import BudgetError, OptionError
 from ..core.mesh import INDEX, REAL
 from ..core.topology import Topology
 from ..refiner.refiner import Refiner, prepare
-from ..rules.options import check_boundary, check_mesh, check_number
+from ..rules.options import check_boundary, check_budget, check_mesh, check_number
 from .bounds import lebesgue_constant
 from .ray_regions import Adjacency, Regions, cut_regions, grow, join_meshes, member, ranges
 from .region import support_rings
@@ -35,6 +35,12 @@ from .region import support_rings
 # the ray: wider batches make fewer, larger steps but refine parts a nearer
 # hit would have pruned (measured with bench/bench_ray.py: 2..4 is best).
 WINDOW = 4.0
+# Faces one cast may refine per ray unless ``max_faces`` says otherwise: parts
+# keep their support rings (about 600 bytes per refined face), so this is about
+# 3 GB.  Measured: 20k-50k faces per ray with Butterfly's default tension,
+# 2.5M for one ray at tension 0.1 with the old (unsound, smaller) L; with its
+# sound rough bound (L = 13.4) the parts double per level and never finish.
+FACES_PER_RAY = 5_000_000
 
 
 @dataclass
@@ -54,8 +60,10 @@ class RayIntersector:
     a batch of rays together."""
 
     def __init__(self, mesh, scheme, *, tolerance=None, max_depth=12,
-                 boundary="edge_only", **options):
+                 boundary="edge_only", max_faces=None, **options):
         check_mesh(mesh, "RayIntersector").validate()
+        # faces one intersect_many call may refine (default FACES_PER_RAY per ray)
+        self.max_faces = None if max_faces is None else check_budget(max_faces)
         self.scheme = get_scheme(scheme)
         self.options = self.scheme.check_options(options)
         self.boundary = check_boundary(boundary)
@@ -123,9 +131,18 @@ class RayIntersector:
         """Children of the parts ``ids`` (one depth, sorted), all refined together."""
         parts = self._parts
         mesh, core, owner = parts.gather(ids)
-        refiner = Refiner(mesh, self.scheme.name, 1, boundary=self.boundary,
-                          max_faces=None, **self.options)
+        remaining = self._budget - self._refined
+        try:
+            refiner = Refiner(mesh, self.scheme.name, 1, boundary=self.boundary,
+                              max_faces=max(remaining, 1), **self.options)
+        except BudgetError:
+            raise BudgetError(
+                f"the ray cast would refine more than {self._budget:,} faces (at depth "
+                f"{int(parts.depth[ids[0]]) + 1} of {self.max_depth}: the limit's bound "
+                f"L = {self.L:.3g} keeps many parts' boxes in the ray's path); pass a "
+                f"larger max_faces, a larger tolerance or a smaller max_depth") from None
         child = refiner.result()
+        self._refined += child.n_faces
         origin = refiner.level.origin("face")
         # sub-part k: the children of the k-th core face (region.split_region's core)
         rank = np.cumsum(core) - 1
@@ -154,6 +171,8 @@ class RayIntersector:
             raise OptionError(f"{len(origins)} origins but {len(directions)} directions")
         if len(origins) == 0 or self.source.n_faces == 0:
             return [None] * len(origins)
+        self._budget = self.max_faces or FACES_PER_RAY * len(origins)
+        self._refined = 0
         inverse = 1.0 / np.where(np.abs(directions) < 1e-300, 1e-300, directions)
         rays = _Rays(origins, directions, inverse)
         ray, face = _root_pairs(self.base_lo, self.base_hi, rays)
@@ -240,17 +259,19 @@ class RayIntersector:
 
 
 def intersect_ray(mesh, scheme, origin, direction, *, tolerance=None, max_depth=12,
-                  **options):
+                  max_faces=None, **options):
     """The first hit of the ray ``origin + t * direction`` (t > 0) with the limit
     surface of ``mesh`` under ``scheme``: a RayHit (t is the distance along the
     unit direction) or None.  ``tolerance`` (default 1e-4 x the bounding-box
     diagonal) bounds the hit point's distance from the limit surface along the
-    flat piece's normal (docs/rays-and-regions.md).  ``options`` are the scheme's
-    options and ``boundary``.  For many rays keep one ``RayIntersector``."""
+    flat piece's normal (docs/rays-and-regions.md).  ``max_faces`` caps the faces
+    the cast may refine (default FACES_PER_RAY; past it a BudgetError).
+    ``options`` are the scheme's options and ``boundary``.  For many rays keep
+    one ``RayIntersector``."""
     origin = finite_rows(origin, "the ray's origin", single=True)       # before the work
     direction = finite_rows(direction, "the ray's direction", single=True)
     return RayIntersector(mesh, scheme, tolerance=tolerance, max_depth=max_depth,
-                          **options).intersect(origin[0], direction[0])
+                          max_faces=max_faces, **options).intersect(origin[0], direction[0])
 
 
 # ------------------------------------------------------------------ rays

@@ -117,3 +117,33 @@ def test_rays_from_inside_and_away():
     assert hits[1] is None and hits[2] is None
     with pytest.raises(schemes.OptionError):
         caster.intersect_many([[0.0, 0, 5], [0.0, 0, 5]], [[0.0, 0, -1], [0.0, 0, 0]])
+
+
+# ------------------------------------------------------------------ budget
+def test_a_cast_past_its_face_budget_refuses():
+    """Butterfly at tension 0.1 is rough: its sound bound (L = 13.4) keeps the
+    parts' boxes wide, so the parts double per level and a cast would not end.
+    It refuses once it would refine more than ``max_faces``."""
+    with pytest.raises(schemes.BudgetError, match=r"more than 200,000 faces .*L = 13\.4"):
+        schemes.intersect_ray(meshes.cube(), "butterfly", [0, 0, 5], [0, 0, -1],
+                              tension=0.1, max_faces=200_000)
+    for bad in (0, 2.5, float("nan"), True):
+        with pytest.raises(schemes.OptionError, match="max_faces"):
+            RayIntersector(meshes.cube(), "loop", max_faces=bad)
+
+
+def test_the_default_budget_is_per_ray(monkeypatch):
+    from schemes.surface import ray
+    monkeypatch.setattr(ray, "FACES_PER_RAY", 40_000)
+    caster = RayIntersector(meshes.cube(), "butterfly", tension=0.1)
+    with pytest.raises(schemes.BudgetError, match=r"more than 40,000 faces"):
+        caster.intersect([0, 0, 5], [0, 0, -1])
+    origins, directions = np.array([[0, 0, 5.0]] * 3), np.array([[0, 0, -1.0]] * 3)
+    with pytest.raises(schemes.BudgetError, match=r"more than 120,000 faces"):
+        RayIntersector(meshes.cube(), "butterfly", tension=0.1).intersect_many(origins,
+                                                                               directions)
+    assert caster.intersect([5, 5, 5], [1, 1, 1]) is None        # misses: nothing refined
+    # max_faces replaces the per-ray default (the default tension needs about 74k)
+    hit = RayIntersector(meshes.cube(), "butterfly", max_faces=200_000).intersect(
+        [0, 0, 5], [0, 0, -1])
+    assert hit is not None and hit.point[2] > 1.0
