@@ -9,10 +9,11 @@ Both run in this process, one case after the other, best of N (5; 3 with
 boundaries), the 10k torus with random semi-sharp edge and vertex creases, at
 levels 1-3; a 316 x 316 torus (100k quads) at level 2.  Limit surface off and
 on (Blender: Use Limit Surface, quality 3, its default).  With the limit on,
-"Bl q10" is Blender at quality 10, where its patches reach the exact limit
-ours gives at darts, boundary corners and semi-sharp creases (at quality 3
-they are up to 4e-3 off there: tests/blender/test_compare_blender.py), and
-"/q10" our time over that one: the comparison at equal exactness.
+"Bl q10" is Blender at quality 10, where its patches come closest to the
+exact limit ours gives (at quality 3 they are up to 4e-3 off at boundary
+corners and darts, tests/blender/test_compare_blender.py; on this bench's
+creased torus at level 1, 2.0e-4 at quality 3 and 4.1e-7 at quality 10), and
+"/q10" our time over that one: the comparison at (nearly) equal exactness.
 
 Blender: a new object and mesh with the modifier (nothing cached), timing
 ``evaluated_depsgraph_get()`` + ``to_mesh()`` (as bench_catmull_clark.py).
