@@ -364,11 +364,11 @@ def _is_rough(deviations):
     return bool(ratios) and ratios[-1] > ROUGH_RATIO
 
 
-def _rough_bound(history, deviations):
+def _rough_bound(history, deviations, ratios):
     """M_k + Σ_{j>k} δ_j with δ_j = δ_k q^(j-k): the sampled maximum plus every
-    later interpolant's largest move, at the slowest ratio q seen (None when
-    q >= 1: the deviations do not shrink, so no bound follows)."""
-    q = max(_ratios(deviations))
+    later interpolant's largest move, at the slowest of the deviation ``ratios``
+    seen (None when q >= 1: the deviations do not shrink, so no bound follows)."""
+    q = max(ratios)
     if q >= 1.0:
         return None
     return history[-1] + deviations[-1] * q / (1.0 - q) + ABSOLUTE_MARGIN
@@ -494,10 +494,14 @@ def _sampled_bound(scheme, options, mode, mesh, region, groups=None):
     result = _run(scheme, options, mode, mesh, region, levels=MAX_LEVELS, groups=groups)
     if not result["rough"]:
         return result["sampled"][-1] + _margin(result["sampled"], result["capped"]), result
+    # the pruned run's ratio counts too: the unpruned one may stop at the row cap
+    # after one level (a large mesh in mesh_lebesgue_constant)
+    ratios = _ratios(result["deviations"])
     result = _run(scheme, options, mode, mesh, region, levels=ROUGH_LEVELS, prune=False,
                   groups=groups, deviation_levels=ROUGH_LEVELS)
     result["rough"] = True
-    bound = _rough_bound(result["sampled"], result["deviations"])
+    bound = _rough_bound(result["sampled"], result["deviations"],
+                         ratios + _ratios(result["deviations"]))
     if bound is None:
         shown = ", ".join(f"{k}={v}" for k, v in options.items() if not k.startswith("_"))
         raise OptionError(f"{scheme.name}'s limit does not converge with {shown}: its "

@@ -156,3 +156,20 @@ def test_a_tension_whose_limit_diverges_is_refused():
     with within(20), pytest.raises(OptionError, match=r"tension=0\.125.*does not converge|"
                                                        r"does not converge with tension=0\.125"):
         schemes.limit_bounds(meshes.cube(), "butterfly", tension=0.125)
+
+
+def test_a_rough_run_stopped_at_the_row_cap_still_gets_a_bound(monkeypatch):
+    """On a large mesh the unpruned levels may pass MAX_SAMPLED_ROWS after one
+    level: the ratio that found the scheme rough then sets the tail."""
+    mesh = triangulate(meshes.torus_grid(12, 10))
+    options = get_scheme("butterfly").check_options({"tension": 0.1})
+    free, _ = bounds._sampled_bound(get_scheme("butterfly"), options, "edge_only", mesh, None)
+    pruned = bounds._run(get_scheme("butterfly"), options, "edge_only", mesh, None,
+                         levels=bounds.MAX_LEVELS)
+    assert pruned["rough"]
+    monkeypatch.setattr(bounds, "MAX_SAMPLED_ROWS", pruned["rows"] // 2)
+    capped, run = bounds._sampled_bound(get_scheme("butterfly"), options, "edge_only",
+                                        mesh, None)
+    assert run["capped"] and len(run["deviations"]) == 1
+    assert np.isfinite(capped) and capped > max(pruned["sampled"])
+    assert capped > free > 2.3            # one level's δ with the same ratio: looser
