@@ -13,16 +13,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.mesh import INDEX, PolyMesh
+from ..core.mesh import ranges as index_ranges
 from ..core.topology import Topology
 from .region import cut_metadata, join_metadata
 
 
 def ranges(starts, counts):
-    """(indices, owner): the concatenated ranges starts[i] .. starts[i] + counts[i]."""
+    """(indices, owner): ``core.mesh.ranges`` and, per index, which range it is in."""
     counts = np.asarray(counts, dtype=INDEX)
     owner = np.repeat(np.arange(len(counts), dtype=INDEX), counts)
-    first = np.cumsum(counts) - counts
-    return np.arange(len(owner), dtype=INDEX) - first[owner] + starts[owner], owner
+    return index_ranges(np.asarray(starts, dtype=INDEX), counts), owner
 
 
 def member(sorted_keys, keys):
