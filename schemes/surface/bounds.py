@@ -26,6 +26,7 @@ from ..core.mesh import INDEX, REAL, ranges
 from ..core.stencil import LevelStencil, Stencil
 from ..core.threads import map_columns
 from ..refinement.local_limit import sub_level
+from ..refinement.splits import face_point_stencil
 from ..refiner.refiner import Refiner
 from ..rules.options import check_mesh, check_number
 from .bounds_configurations import configurations, union
@@ -277,7 +278,7 @@ def _run(scheme, options, boundary, mesh, region, *, levels, trim=True, prune=Tr
         best = max(best, float(values[region_vertices].max()))
         history.append(best)
         if k < deviation_levels and _nests(scheme):
-            deviations.append(_deviation(parent, step, table, region_vertices, to_base,
+            deviations.append(_deviation(parent, region_vertices, near, near_rows, to_base,
                                          width))
             if prune and _is_rough(deviations):
                 rough = True
@@ -323,36 +324,35 @@ def _nests(scheme):
 def _linear_rows(parent, vertices):
     """Rows (on the parent's vertices) of the piecewise linear interpolant of the
     parent level at the child ``vertices`` that are new: the edge midpoint, or
-    the face centroid for a quad split's face points (``splits`` numbering:
-    vertex points, edge points, face points)."""
+    the face centroid (``splits.face_point_stencil``) for a quad split's face
+    points (``splits`` numbering: vertex points, edge points, face points)."""
     n, n_edges = parent.n_vertices, parent.n_edges
     on_edge = vertices < n + n_edges
-    edge_rows = np.flatnonzero(on_edge)
+    edge_rows, face_rows = np.flatnonzero(on_edge), np.flatnonzero(~on_edge)
     ends = parent.edges[vertices[on_edge] - n]
-    faces = vertices[~on_edge] - n - n_edges
-    sizes = parent.face_sizes[faces]
-    corners = ranges(parent.face_offsets[faces], sizes)
-    rows = np.concatenate([np.repeat(edge_rows, 2), np.repeat(np.flatnonzero(~on_edge), sizes)])
-    cols = np.concatenate([ends.reshape(-1), parent.corner_verts[corners]])
-    weights = np.concatenate([np.full(2 * len(edge_rows), 0.5), np.repeat(1.0 / sizes, sizes)])
-    return Stencil(rows.astype(INDEX), cols.astype(INDEX), weights, len(vertices),
-                   parent.n_vertices)
+    centroids = Stencil(*face_point_stencil(parent), parent.n_faces, n).take_rows(
+        vertices[~on_edge] - n - n_edges)
+    rows = np.concatenate([np.repeat(edge_rows, 2), face_rows[centroids.rows]])
+    cols = np.concatenate([ends.reshape(-1), centroids.cols])
+    weights = np.concatenate([np.full(2 * len(edge_rows), 0.5), centroids.weights])
+    return Stencil(rows.astype(INDEX), cols.astype(INDEX), weights, len(vertices), n)
 
 
-def _deviation(parent, step, table, region_vertices, to_base, width):
+def _deviation(parent, region_vertices, near, near_rows, to_base, width):
     """δ = max over the region's new vertices r of Σ_i |S[r, i] - (linear
     interpolant of the parent rows at r)[i]|: how far this level's interpolant
-    can move from the parent's (docs/bounds.md, "Rough schemes")."""
+    can move from the parent's (docs/bounds.md, "Rough schemes").  S's rows are
+    the ``near_rows`` already composed (``near`` sorted, holding the region)."""
     new = region_vertices[region_vertices >= parent.n_vertices]
     if len(new) == 0:
         return 0.0
-    scheme_rows = _rows_of(step, table, new)
-    linear = _linear_rows(parent, new)
+    scheme_rows = near_rows.take_rows(np.searchsorted(near, new))
+    linear = _compose(_linear_rows(parent, new), to_base, width)
     difference = Stencil(np.concatenate([scheme_rows.rows, linear.rows]),
                          np.concatenate([scheme_rows.cols, linear.cols]),
                          np.concatenate([scheme_rows.weights, -linear.weights]),
-                         len(new), parent.n_vertices)
-    return float(_abs_row_sums(_compose(difference, to_base, width)).max())
+                         len(new), width)
+    return float(_abs_row_sums(difference.coalesced()).max())
 
 
 def _ratios(deviations):
@@ -427,31 +427,37 @@ def _families(scheme_obj):
 def nonnegative(scheme, **options):
     """(bool, smallest weight) of every step stencil and the limit stencil over
     CHECK_LEVELS levels on small configurations of both families, both modes.
-    One level is looked at first: a negative weight there ends the check, and
-    the smallest weight is then the smallest of that level (negative)."""
-    for levels in (1, CHECK_LEVELS):
-        smallest = _smallest_weight(get_scheme(scheme), levels, options)
-        if smallest < NEGATIVE:
-            break
-    return smallest >= NEGATIVE, smallest
-
-
-def _smallest_weight(scheme_obj, levels, options):
+    The first negative weight ends the check: the smallest weight is then that
+    step's (negative)."""
+    scheme_obj = get_scheme(scheme)
     smallest = 0.0
     for quads in (False, True):
         small = configurations(quads, rings=1, full=False)
         for mode in ("edge_only", "edge_and_corner"):
             mesh = union([m for _, m, _, modes in small if mode in modes])[0]
-            refiner = Refiner(mesh, scheme_obj.name, levels, boundary=mode, **options)
-            for step in refiner.all_steps():
-                table = step.to_stencil() if hasattr(step, "to_stencil") else step.coalesced()
-                smallest = min(smallest, float(table.weights.min()))
+            refiner = Refiner(mesh, scheme, 0, boundary=mode, **options)
+            level = refiner.level
+            smallest = min(smallest, _smallest_weight(refiner.all_steps()))   # preparing
+            # the steps Refiner(mesh, scheme, CHECK_LEVELS) makes, one at a time
+            for _ in range(CHECK_LEVELS):
+                if smallest < NEGATIVE:
+                    return False, smallest
+                level, step, _ = scheme_obj.refine(level, mode, refiner.options)
+                smallest = min(smallest, _smallest_weight([step]))
+            if smallest < NEGATIVE:
+                return False, smallest
             try:
-                limit = scheme_obj.limit(refiner.level, mode, refiner.options)
+                limit = scheme_obj.limit(level, mode, refiner.options)
                 smallest = min(smallest, float(limit.coalesced().weights.min()))
             except OptionError:      # semi-sharp features still decaying (dual schemes)
                 pass
-    return smallest
+    return smallest >= NEGATIVE, smallest
+
+
+def _smallest_weight(steps):
+    tables = [step.to_stencil() if hasattr(step, "to_stencil") else step.coalesced()
+              for step in steps]
+    return min([float(table.weights.min()) for table in tables], default=0.0)
 
 
 def lebesgue_samples(scheme, *, full=False, **options):
